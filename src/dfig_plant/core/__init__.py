@@ -1,0 +1,9 @@
+"""Framework shared by every component: parameters, per-unit bases, the component protocol, errors."""
+
+from .component import Component, seconds, to_ns
+from .errors import DfigError, ParameterError, ScenarioError, SimulationDiverged
+from .params import Param, Params, require, validate
+from .perunit import RATINGS, Bases
+
+__all__ = ["Bases", "Component", "DfigError", "Param", "ParameterError", "Params", "RATINGS",
+           "ScenarioError", "SimulationDiverged", "require", "seconds", "to_ns", "validate"]

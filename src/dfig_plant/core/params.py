@@ -1,0 +1,180 @@
+"""Parameter declarations: each value declared once with default, unit, range and source.
+
+A component lists its parameters as a tuple of :class:`Param`; :func:`validate` turns a plain
+mapping (from YAML, a ROS parameter file or a test) into a read-only :class:`Params` object, raising
+:class:`ParameterError` that names the parameter, the value given and what is allowed. The same
+declarations become ROS ``ParameterDescriptor`` objects in the node adapters, so the core and the
+ROS graph cannot disagree about what is valid.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+from .errors import ParameterError
+
+Scalar = float | int | str | bool
+
+
+@dataclass(frozen=True)
+class Param:
+    """One declared parameter.
+
+    The type is the type of ``default``: float (ints accepted), int, bool, str (optionally with
+    ``choices``) or a tuple of floats. ``low``/``high`` bound numbers and the elements of tuples
+    (inclusive unless ``low_open``/``high_open``).
+    """
+
+    name: str
+    default: Any
+    unit: str
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] | None = None
+    source: str = ""
+    read_only: bool = True
+    low_open: bool = False
+    high_open: bool = False
+
+    @property
+    def kind(self) -> type:
+        if isinstance(self.default, bool):
+            return bool
+        if isinstance(self.default, tuple):
+            return tuple
+        return type(self.default)
+
+    def allowed(self) -> str:
+        """Human-readable statement of the allowed values."""
+        if self.choices is not None:
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind is bool:
+            return "true or false"
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        rng = f"{'(' if self.low_open or self.low is None else '['}{lo}, {hi}{')' if self.high_open or self.high is None else ']'}"
+        what = {float: "a number", int: "an integer", tuple: "a list of numbers each", str: "a string"}[self.kind]
+        return f"{what} in {rng}" + (f" {self.unit}" if self.unit and self.unit != "-" else "")
+
+    def check(self, value: Any, where: str) -> Any:
+        """Return ``value`` coerced to the declared type, or raise :class:`ParameterError`."""
+        full = f"{where}.{self.name}" if where else self.name
+
+        def fail(reason: str = "") -> ParameterError:
+            return ParameterError(f"{full} = {value!r}{': ' + reason if reason else ''}; allowed: {self.allowed()}")
+
+        kind = self.kind
+        if kind is bool:
+            if not isinstance(value, bool):
+                raise fail("not a boolean")
+            return value
+        if kind is str:
+            if not isinstance(value, str):
+                raise fail("not a string")
+            if self.choices is not None and value not in self.choices:
+                hint = difflib.get_close_matches(value, self.choices, n=1)
+                raise fail(f"unknown value{' (did you mean ' + repr(hint[0]) + '?)' if hint else ''}")
+            return value
+        if kind is tuple:
+            if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+                raise fail("not a list")
+            items = tuple(value)
+            out = tuple(self._number(v, float, fail) for v in items)
+            return out
+        return self._number(value, kind, fail)
+
+    def _number(self, value: Any, kind: type, fail) -> float | int:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise fail("not a number")
+        if kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise fail("not an integer")
+            value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise fail("not finite")
+        if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
+            raise fail("out of range")
+        if self.high is not None and (value > self.high or (self.high_open and value == self.high)):
+            raise fail("out of range")
+        return value
+
+
+class Params(Mapping[str, Any]):
+    """Validated, read-only parameter values with attribute access (``p.Rs``)."""
+
+    __slots__ = ("_values", "_where")
+
+    def __init__(self, values: Mapping[str, Any], where: str) -> None:
+        object.__setattr__(self, "_values", dict(values))
+        object.__setattr__(self, "_where", where)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self._values[name]
+        except KeyError:
+            raise AttributeError(f"{self._where} has no parameter {name!r}") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError("Params are read-only; use replace()")
+
+    def __getitem__(self, key: str) -> Any:
+        return self._values[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __repr__(self) -> str:
+        return f"Params({self._where}: {self._values!r})"
+
+    def replace(self, **changes: Any) -> "Params":
+        """A copy with some values changed (not re-validated: use :func:`validate` for user input)."""
+        return Params({**self._values, **changes}, self._where)
+
+
+def validate(decl: Sequence[Param], values: Mapping[str, Any] | None, where: str,
+             allow_unknown: bool = False) -> Params:
+    """Check ``values`` against the declarations ``decl``, filling defaults.
+
+    Raises :class:`ParameterError` for an unknown key (with the closest known name), a wrong type
+    or an out-of-range value.
+    """
+    values = dict(values or {})
+    by_name = {p.name: p for p in decl}
+    if not allow_unknown:
+        for key in values:
+            if key not in by_name:
+                hint = difflib.get_close_matches(key, list(by_name), n=1)
+                raise ParameterError(
+                    f"{where}: unknown parameter {key!r}"
+                    + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                    + f"; known: {', '.join(sorted(by_name))}")
+    out = {}
+    for p in decl:
+        out[p.name] = p.check(values[p.name], where) if p.name in values else p.default
+    return Params(out, where)
+
+
+def require(condition: bool, message: str) -> None:
+    """Raise :class:`ParameterError` with ``message`` unless ``condition`` (cross-parameter checks)."""
+    if not condition:
+        raise ParameterError(message)
+
+
+def merge_decls(*groups: Iterable[Param]) -> tuple[Param, ...]:
+    """Concatenate declaration groups, refusing a name declared twice with different defaults."""
+    seen: dict[str, Param] = {}
+    for group in groups:
+        for p in group:
+            if p.name in seen and seen[p.name] != p:
+                raise ValueError(f"parameter {p.name!r} declared twice differently")
+            seen[p.name] = p
+    return tuple(seen.values())
