@@ -2,8 +2,8 @@
 
 from .component import Component, seconds, to_ns
 from .errors import DfigError, ParameterError, ScenarioError, SimulationDiverged
-from .params import Param, Params, require, validate
-from .perunit import RATINGS, Bases
+from .params import Param, Params, merge_decls, require, validate
+from .perunit import CONVERTER, MACHINE, RATINGS, Bases
 
-__all__ = ["Bases", "Component", "DfigError", "Param", "ParameterError", "Params", "RATINGS",
-           "ScenarioError", "SimulationDiverged", "require", "seconds", "to_ns", "validate"]
+__all__ = ["Bases", "Component", "DfigError", "Param", "ParameterError", "Params", "RATINGS", "MACHINE", "CONVERTER",
+           "ScenarioError", "SimulationDiverged", "merge_decls", "require", "seconds", "to_ns", "validate"]

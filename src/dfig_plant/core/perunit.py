@@ -35,11 +35,38 @@ RATINGS: tuple[Param, ...] = (
           source="MathWorks DFIG example: 575 V"),
     Param("f_nominal", 50.0, "Hz", "nominal grid frequency (50 or 60)", low=50.0, high=60.0,
           source="chosen: 000 is a Chinese (50 Hz) study"),
-    Param("pole_pairs", 3, "-", "generator pole pairs", low=1, high=16, source="MathWorks DFIG example"),
+    Param("pole_pairs", 2, "-", "generator pole pairs", low=1, high=16,
+          source="002: MPT points 1018 rpm = 0.68 pu and 1782 rpm ~ 1.2 pu imply 1500 rpm synchronous at 50 Hz"),
     Param("V_dc_nominal", 1150.0, "V", "nominal DC-link voltage (DC base)", low=10.0, high=1e5,
           source="MathWorks DFIG example: 1150 V"),
     Param("turns_ratio", 1975.0 / 575.0, "-", "rotor/stator turns ratio", low=0.1, high=20.0,
           source="MathWorks DFIG example: 1975 V rotor / 575 V stator"),
+)
+
+
+# Machine equivalent-circuit parameters (pu on the machine's own bases), shared by the electrical
+# plant and by the rotor-side controller's decoupling terms (001 eq. 11).
+MACHINE: tuple[Param, ...] = (
+    Param("Rs", 0.023, "pu", "stator resistance", low=0.0, high=0.5, source="MathWorks DFIG example"),
+    Param("Rr", 0.016, "pu", "rotor resistance referred to the stator", low=0.0, high=0.5, low_open=True,
+          source="MathWorks DFIG example"),
+    Param("Lls", 0.18, "pu", "stator leakage inductance", low=0.0, high=2.0, low_open=True,
+          source="MathWorks DFIG example"),
+    Param("Llr", 0.16, "pu", "rotor leakage inductance referred to the stator", low=0.0, high=2.0, low_open=True,
+          source="MathWorks DFIG example"),
+    Param("Lm", 2.9, "pu", "magnetising inductance", low=0.1, high=20.0, source="MathWorks DFIG example"),
+)
+
+# Converter data shared by the plant and the converter controllers.
+CONVERTER: tuple[Param, ...] = (
+    Param("R_g", 0.003, "pu", "grid-side choke resistance", low=0.0, high=0.5, source="MathWorks DFIG example"),
+    Param("L_g", 0.3, "pu", "grid-side choke inductance", low=0.01, high=2.0, source="MathWorks DFIG example"),
+    Param("m_max", 2.0 / 3.0 ** 0.5, "-", "modulation-index limit (peak phase / (V_dc/2)); 2/sqrt(3) with SVPWM",
+          low=0.1, high=1.2, source="002 section II: modulation limits; SVPWM linear range"),
+    Param("i_r_max", 1.1, "pu", "rotor-side converter current limit (referred to the stator)", low=0.1, high=5.0,
+          source="chosen: 10 % overload of a rated rotor current (~1 pu); 002 section II"),
+    Param("i_g_max", 0.8, "pu", "grid-side converter current limit", low=0.05, high=5.0,
+          source="MathWorks DFIG example: GSC max current 0.8 pu"),
 )
 
 
