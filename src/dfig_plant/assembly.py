@@ -1,0 +1,130 @@
+"""Build a turbine's components from a :class:`~dfig_plant.scenario.Scenario`.
+
+``build_all`` is what the in-process runner uses; ``build_component`` is what each ROS node calls
+for its own role. Both construct every component, solve the common steady operating point
+(:mod:`dfig_plant.initial`) and initialise from it, so a node in its own process starts from
+exactly the state the in-process runner starts from.
+"""
+
+from __future__ import annotations
+
+import importlib
+from functools import lru_cache
+from typing import Any
+
+from .core.component import Component
+from .core.errors import ParameterError
+from .core.params import Param
+from .scenario import GLOBAL, ROLES, Scenario
+
+#: role -> "module:Class" of its component
+COMPONENTS = {
+    "wind_source": "dfig_plant.wind:WindSource",
+    "drivetrain": "dfig_plant.drivetrain:Drivetrain",
+    "electrical_plant": "dfig_plant.electrical_plant:ElectricalPlant",
+    "grid_fault_injector": "dfig_plant.faults:GridFaultInjector",
+    "rsc_controller": "dfig_control.rsc:RscController",
+    "gsc_controller": "dfig_control.gsc:GscController",
+    "pitch_controller": "dfig_control.pitch:PitchController",
+}
+
+#: global keys understood by the assembly itself
+GLOBAL_KEYS = ("model", "rates.control_period", "rates.mech_period", "rates.slow_period")
+
+
+def component_class(role: str) -> type:
+    if role not in COMPONENTS:
+        raise ParameterError(f"unknown role {role!r}; allowed: {', '.join(ROLES)}")
+    module, _, cls = COMPONENTS[role].partition(":")
+    return getattr(importlib.import_module(module), cls)
+
+
+def declarations(role: str) -> tuple[Param, ...]:
+    """The parameter declarations of a role's component (its ``PARAMS``)."""
+    cls = component_class(role)
+    mod = importlib.import_module(cls.__module__)
+    return tuple(getattr(cls, "PARAMS", None) or getattr(mod, "PARAMS"))
+
+
+def roles_for(model: str) -> tuple[str, ...]:
+    """Roles that take part for a model: simplified_2 has no grid-side converter to control."""
+    return tuple(r for r in ROLES if not (model == "simplified_2" and r == "gsc_controller"))
+
+
+def check_names(scenario: Scenario, role_sections: dict[str, dict[str, Any]] | None = None) -> None:
+    """Refuse parameter names that no component declares (typos), naming the closest known one."""
+    import difflib
+
+    from .scenario import read_param_file, parse_override
+
+    declared = {role: {p.name for p in declarations(role)} for role in ROLES}
+    union = set().union(*declared.values()) | set(GLOBAL_KEYS)
+    glob = set(scenario.global_params)
+    for key in glob:
+        if key not in union:
+            hint = difflib.get_close_matches(key, sorted(union), n=1)
+            raise ParameterError(f"/**: unknown parameter {key!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+    for role in ROLES:
+        own = set(scenario.params[role]) - glob
+        for key in own:
+            if key not in declared[role]:
+                hint = difflib.get_close_matches(key, sorted(declared[role]), n=1)
+                raise ParameterError(f"{role}: unknown parameter {key!r}"
+                                     + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                                     + f"; known: {', '.join(sorted(declared[role]))}")
+
+
+def construct(scenario: Scenario, roles: tuple[str, ...] | None = None) -> dict[str, Component]:
+    """Construct (validate parameters of) the components, not yet initialised."""
+    roles = roles_for(scenario.model) if roles is None else roles
+    return {role: component_class(role)(scenario.role_params(role), scenario.rates) for role in roles}
+
+
+@lru_cache(maxsize=8)
+def _operating_point_cached(path: str, overrides: tuple[str, ...], model: str, duration: float):
+    from .initial import operating_point
+    from .scenario import load_scenario
+
+    scenario = load_scenario(path, overrides, model=model, duration=duration)
+    return operating_point(construct(scenario, roles_for(scenario.model)), scenario)
+
+
+def operating_point(scenario: Scenario) -> dict[str, tuple]:
+    """The steady operating point of the scenario at t = 0: port name -> sample."""
+    from .initial import operating_point as solve
+
+    return solve(construct(scenario), scenario)
+
+
+def build_all(scenario: Scenario, roles: tuple[str, ...] | None = None,
+              schedule_faults: bool = True) -> dict[str, Component]:
+    """All components of one turbine, initialised at the steady operating point.
+
+    ``roles`` selects a subset (a user's own node replaces the others); the operating point is
+    always solved with the full set. Scenario faults are scheduled on the fault injector directly
+    (in the ROS graph the launcher sends them through its service instead).
+    """
+    from .initial import operating_point as solve
+
+    check_names(scenario)
+    everything = construct(scenario)
+    op = solve(everything, scenario)
+    chosen = everything if roles is None else {r: everything[r] for r in roles}
+    for c in chosen.values():
+        c.initialise(op)
+    if schedule_faults and "grid_fault_injector" in chosen:
+        from .faults import parse_fault
+
+        inj = chosen["grid_fault_injector"]
+        for spec in scenario.faults:
+            inj.schedule(parse_fault(spec), 0)
+    return chosen
+
+
+def build_component(role: str, scenario: Scenario) -> Component:
+    """One initialised component (what a ROS node wraps); faults are not scheduled here."""
+    return build_all(scenario, roles=(role,), schedule_faults=False)[role]
+
+
+__all__ = ["COMPONENTS", "GLOBAL", "build_all", "build_component", "check_names", "component_class",
+           "construct", "declarations", "operating_point", "roles_for"]

@@ -1,0 +1,187 @@
+"""In-process runner: the deterministic multi-rate lockstep schedule, without ROS.
+
+Schedule (the same one the ROS node adapters follow, see ``docs/architecture.md``), at every tick
+``t`` = k * control period:
+
+1. every component whose period divides ``t`` publishes ``output(port, t)`` for each of its ports
+   whose period divides ``t`` (Moore outputs: from the state at ``t`` only);
+2. every component whose period divides ``t`` calls ``step(t, inputs)``, each input port holding
+   its latest sample (stamp ``floor(t / port_period) * port_period``).
+
+Because every component reads only samples published before it steps, the order in which the
+components are called within a tick does not matter: the result is the same in one process, in
+one process per node, or on several hosts. Returns the recorded port samples as numpy arrays.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Callable, Mapping, NamedTuple
+
+import numpy as np
+
+from dfig_msgs_py.ports import PORTS, Rates
+
+from .core.component import Component
+from .core.errors import ParameterError
+
+
+class Series(NamedTuple):
+    """Samples of one port: ``t_ns`` (int64, shape (n,)) and ``values`` (float64, shape (n, fields))."""
+
+    t_ns: np.ndarray
+    values: np.ndarray
+    fields: tuple[str, ...]
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.t_ns * 1e-9
+
+    def __getitem__(self, field):  # type: ignore[override]
+        if isinstance(field, str):
+            return self.values[:, self.fields.index(field)]
+        return tuple.__getitem__(self, field)
+
+
+Trajectory = dict[str, Series]
+
+
+def check_wiring(components: Mapping[str, Component], rates: Rates) -> None:
+    """Every input port has exactly one producer among ``components``, every period is a valid rate."""
+    producers: dict[str, str] = {}
+    for role, c in components.items():
+        if c.period_ns <= 0 or c.period_ns % rates.control_ns:
+            raise ParameterError(f"{role}: period {c.period_ns} ns is not a positive multiple of the control "
+                                 f"period {rates.control_ns} ns")
+        for port in c.outputs:
+            if port not in PORTS:
+                raise ParameterError(f"{role}: unknown output port {port!r}; known: {', '.join(PORTS)}")
+            if port in producers:
+                raise ParameterError(f"port {port!r} produced by both {producers[port]} and {role}")
+            if rates.port_period(port) % c.period_ns:
+                raise ParameterError(f"{role}: port {port!r} period is not a multiple of the component period")
+            producers[port] = role
+    for role, c in components.items():
+        for port in c.inputs:
+            if port not in producers:
+                raise ParameterError(f"{role} needs port {port!r} but no component produces it "
+                                     f"(producers: {producers})")
+
+
+class Runner:
+    """Steps a set of components through the lockstep schedule and records their outputs."""
+
+    def __init__(self, components: Mapping[str, Component], rates: Rates, record: bool = True,
+                 record_ports: tuple[str, ...] | None = None) -> None:
+        check_wiring(components, rates)
+        self.components = dict(components)
+        self.rates = rates
+        self.t_ns = 0
+        self.latest: dict[str, tuple] = {}
+        self.record = record
+        self.record_ports = record_ports
+        self._log: dict[str, tuple[list, list]] = {}
+        self.step_time_s: dict[str, float] = {role: 0.0 for role in components}
+        # per component: (period, [(port, port_period)], inputs)
+        self._plan = [(role, c, c.period_ns, [(p, rates.port_period(p)) for p in c.outputs], c.inputs)
+                      for role, c in self.components.items()]
+
+    def tick(self) -> None:
+        """Run one control period: publish, then step (see module docstring)."""
+        t = self.t_ns
+        latest = self.latest
+        for role, c, period, outs, _ in self._plan:
+            if t % period:
+                continue
+            for port, pp in outs:
+                if t % pp == 0:
+                    sample = c.output(port, t)
+                    latest[port] = sample
+                    if self.record and (self.record_ports is None or port in self.record_ports):
+                        ts, vs = self._log.setdefault(port, ([], []))
+                        ts.append(t)
+                        vs.append(sample)
+        for role, c, period, _, ins in self._plan:
+            if t % period:
+                continue
+            t0 = time.perf_counter()
+            c.step(t, {p: latest[p] for p in ins})
+            self.step_time_s[role] += time.perf_counter() - t0
+        self.t_ns = t + self.rates.control_ns
+
+    def run_until(self, t_end_ns: int, progress: Callable[[int], None] | None = None,
+                  progress_every_ns: int = 0) -> None:
+        """Tick until ``t_end_ns`` is reached; the last published samples are at ``t_end_ns``."""
+        next_progress = self.t_ns + progress_every_ns
+        while self.t_ns < t_end_ns:
+            self.tick()
+            if progress is not None and self.t_ns >= next_progress:
+                progress(self.t_ns)
+                next_progress += progress_every_ns
+        self.publish_only()
+
+    def publish_only(self) -> None:
+        """Record the outputs at the current time without stepping (the final samples)."""
+        t = self.t_ns
+        for role, c, period, outs, _ in self._plan:
+            if t % period:
+                continue
+            for port, pp in outs:
+                if t % pp == 0 and self.record and (self.record_ports is None or port in self.record_ports):
+                    ts, vs = self._log.setdefault(port, ([], []))
+                    if not ts or ts[-1] != t:
+                        ts.append(t)
+                        vs.append(c.output(port, t))
+
+    def trajectory(self) -> Trajectory:
+        out: Trajectory = {}
+        for port, (ts, vs) in self._log.items():
+            out[port] = Series(np.asarray(ts, dtype=np.int64), np.asarray(vs, dtype=float).reshape(len(ts), -1),
+                               PORTS[port].field_names)
+        return out
+
+
+class ProgressBar:
+    """A one-line progress bar of simulated time and speed (sim-s per wall-s) on stderr."""
+
+    def __init__(self, t_end_ns: int, stream=sys.stderr, label: str = "") -> None:
+        self.t_end_ns = max(t_end_ns, 1)
+        self.stream = stream
+        self.label = label
+        self.t0 = time.perf_counter()
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self._last_pct = -1
+
+    def __call__(self, t_ns: int) -> None:
+        frac = min(1.0, t_ns / self.t_end_ns)
+        wall = time.perf_counter() - self.t0
+        speed = t_ns * 1e-9 / wall if wall > 0 else math.inf
+        pct = int(frac * 100)
+        if not self.tty and pct // 10 == self._last_pct // 10 and frac < 1.0:
+            return  # in logs: one line per 10 %
+        self._last_pct = pct
+        bar = "#" * int(frac * 30)
+        self.stream.write(f"\r{self.label}[{bar:<30}] {t_ns * 1e-9:8.3f} / {self.t_end_ns * 1e-9:.3f} s sim "
+                          f"({speed:6.2f} sim-s/wall-s)" + ("" if self.tty else "\n"))
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run(components: Mapping[str, Component], rates: Rates, duration_s: float, record: bool = True,
+        progress: bool = False, record_ports: tuple[str, ...] | None = None) -> Trajectory:
+    """Run the components for ``duration_s`` through the lockstep schedule; return the port samples."""
+    runner = Runner(components, rates, record=record, record_ports=record_ports)
+    t_end = int(round(duration_s * 1e9))
+    t_end -= t_end % rates.control_ns
+    bar = ProgressBar(t_end) if progress else None
+    runner.run_until(t_end, progress=bar, progress_every_ns=max(rates.slow_ns, t_end // 200))
+    if bar is not None:
+        bar(t_end)
+        bar.close()
+    return runner.trajectory()

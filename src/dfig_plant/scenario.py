@@ -1,0 +1,239 @@
+"""Scenario files: turbine parameter sets and run set-ups as YAML in the ROS 2 parameter-file layout.
+
+A scenario file (``config/scenarios/*.yaml``) and a turbine file (``config/turbines/*.yaml``) share
+one layout, the one ``--params-file`` takes::
+
+    scenario:                 # read by the launcher and the assembly only (not a node)
+      ros__parameters:
+        name: wind_step_6_10
+        turbine: dfig_1p5mw   # config/turbines/<name>.yaml, or a path; merged under this file
+        duration: 20.0        # s
+        turbines: 1           # namespaces wt1..wtN
+        faults: ["balanced_dip at=10.0 residual=0.2 duration=0.625"]
+        initial.speed: 1.2    # optional, pu: start at this speed (with the drivetrain's constant torque)
+    /**:                      # every node: ratings, machine data, model choice, rates
+      ros__parameters:
+        model: full
+        rates: {control_period: 200.0e-6, mech_period: 1.0e-3, slow_period: 10.0e-3}
+    wind_source:              # one section per node role
+      ros__parameters:
+        profile: steps
+
+Nested mappings are flattened into dotted names (``rates.control_period``), as ROS does. Values
+merge in the order turbine file < scenario file < ``--model`` < ``--set role.param=value``
+overrides. Structure errors (malformed YAML, unknown section, missing ``ros__parameters``) raise
+:class:`ScenarioError`; parameter names and values are checked against the components'
+declarations by :mod:`dfig_plant.assembly`.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from dfig_msgs_py.ports import Rates
+
+from .core.component import to_ns
+from .core.errors import ParameterError, ScenarioError
+
+ROLES = ("wind_source", "drivetrain", "electrical_plant", "grid_fault_injector",
+         "rsc_controller", "gsc_controller", "pitch_controller")
+MODELS = ("full", "simplified_1", "simplified_2")
+GLOBAL = "/**"
+SCENARIO = "scenario"
+
+#: default exchange periods (s) per model: control, mech, slow. Chosen because: the switching and
+#: averaged models need the converter controllers at the PWM update rate (2 x 2.5 kHz carrier);
+#: simplified_2 has no converter dynamics and runs at a phasor-simulation step (5 ms, a quarter cycle).
+DEFAULT_RATES = {
+    "full": (200e-6, 1e-3, 10e-3),
+    "simplified_1": (200e-6, 1e-3, 10e-3),
+    "simplified_2": (5e-3, 5e-3, 10e-3),
+}
+
+SCENARIO_KEYS = {
+    "name": str, "description": str, "turbine": str, "duration": float, "turbines": int, "faults": list,
+    "realtime": bool, "initial.speed": float, "initial.wind": float,
+}
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
+
+
+def config_dir() -> Path:
+    """The ``config/`` folder (``DFIG_CONFIG_DIR`` overrides, e.g. for an installed package)."""
+    return Path(os.environ.get("DFIG_CONFIG_DIR", CONFIG_DIR))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated-in-structure run description (parameter values are checked by the assembly)."""
+
+    name: str
+    path: str
+    duration_s: float
+    model: str
+    rates: Rates
+    params: dict[str, dict[str, Any]]          # role -> flattened values, global section merged in
+    global_params: dict[str, Any]
+    faults: tuple[str, ...] = ()
+    turbines: tuple[str, ...] = ("wt1",)
+    realtime: bool = False
+    initial_speed: float | None = None
+    initial_wind: float | None = None
+    overrides: tuple[str, ...] = field(default=())
+
+    def role_params(self, role: str) -> dict[str, Any]:
+        return self.params.get(role, dict(self.global_params))
+
+    def with_overrides(self, overrides: Iterable[str]) -> "Scenario":
+        return load_scenario(self.path, tuple(self.overrides) + tuple(overrides))
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def read_param_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """Read one YAML file in the ROS 2 parameter-file layout: section -> flattened parameters."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario/parameter file {str(path)!r} does not exist")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: malformed YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{path}: top level must be a mapping of node names to {{ros__parameters: ...}}")
+    out: dict[str, dict[str, Any]] = {}
+    allowed = (SCENARIO, GLOBAL) + ROLES
+    for section, body in data.items():
+        if section not in allowed:
+            import difflib
+            hint = difflib.get_close_matches(str(section), allowed, n=1)
+            raise ScenarioError(f"{path}: unknown section {section!r}"
+                                + (f" (did you mean {hint[0]!r}?)" if hint else "")
+                                + f"; allowed: {', '.join(allowed)}")
+        if not isinstance(body, Mapping) or set(body) != {"ros__parameters"}:
+            raise ScenarioError(f"{path}: section {section!r} must contain exactly one key 'ros__parameters'")
+        params = body["ros__parameters"] or {}
+        if not isinstance(params, Mapping):
+            raise ScenarioError(f"{path}: {section}.ros__parameters must be a mapping")
+        out[section] = _flatten(params)
+    return out
+
+
+def _resolve_turbine(name: str, base: Path) -> Path:
+    cand = [Path(name), base.parent / name, config_dir() / "turbines" / name,
+            config_dir() / "turbines" / f"{name}.yaml"]
+    for c in cand:
+        if c.is_file():
+            return c
+    raise ScenarioError(f"turbine parameter set {name!r} not found (looked in {', '.join(str(c) for c in cand)})")
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """``role.param=value`` -> (section, param, YAML-parsed value); ``/**`` or ``global`` for all nodes."""
+    if "=" not in text:
+        raise ParameterError(f"override {text!r}: expected role.param=value")
+    key, raw = text.split("=", 1)
+    section, _, param = key.strip().partition(".")
+    if section == "global":
+        section = GLOBAL
+    if not param or section not in (SCENARIO, GLOBAL) + ROLES:
+        raise ParameterError(f"override {text!r}: role must be one of {', '.join(ROLES + (SCENARIO, 'global'))}")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    return section, param, value
+
+
+def load_scenario(path: str | Path, overrides: Iterable[str] = (), model: str | None = None,
+                  duration: float | None = None) -> Scenario:
+    """Load a scenario file (and its turbine file), apply overrides, return a :class:`Scenario`."""
+    path = Path(path)
+    sections = read_param_file(path)
+    scen = dict(sections.get(SCENARIO, {}))
+    merged: dict[str, dict[str, Any]] = {}
+    turbine = scen.get("turbine")
+    if turbine is not None:
+        for sec, vals in read_param_file(_resolve_turbine(str(turbine), path)).items():
+            if sec == SCENARIO:
+                continue
+            merged.setdefault(sec, {}).update(vals)
+    for sec, vals in sections.items():
+        if sec != SCENARIO:
+            merged.setdefault(sec, {}).update(vals)
+    overrides = tuple(overrides)
+    for text in overrides:
+        sec, param, value = parse_override(text)
+        if sec == SCENARIO:
+            scen[param] = value
+        else:
+            merged.setdefault(sec, {})[param] = value
+    glob = merged.setdefault(GLOBAL, {})
+    if model is not None:
+        glob["model"] = model
+    if duration is not None:
+        scen["duration"] = duration
+
+    for key, value in scen.items():
+        if key not in SCENARIO_KEYS:
+            raise ScenarioError(f"{path}: unknown scenario key {key!r}; allowed: {', '.join(SCENARIO_KEYS)}")
+        kind = SCENARIO_KEYS[key]
+        ok = isinstance(value, kind) or (kind is float and isinstance(value, int) and not isinstance(value, bool))
+        if not ok:
+            raise ScenarioError(f"{path}: scenario.{key} = {value!r}: expected {kind.__name__}")
+    model_name = glob.get("model", "full")
+    if model_name not in MODELS:
+        raise ParameterError(f"model = {model_name!r}: unknown model; allowed: {', '.join(MODELS)}")
+    duration_s = float(scen.get("duration", 10.0))
+    if not duration_s > 0:
+        raise ScenarioError(f"scenario.duration = {duration_s!r}: must be > 0 s")
+    n = int(scen.get("turbines", 1))
+    if not 1 <= n <= 100:
+        raise ScenarioError(f"scenario.turbines = {n}: allowed 1..100")
+    faults = scen.get("faults", []) or []
+    if not all(isinstance(f, str) for f in faults):
+        raise ScenarioError(f"scenario.faults must be a list of fault spec strings, got {faults!r}")
+
+    defaults = DEFAULT_RATES[model_name]
+    periods = []
+    for i, name in enumerate(("control_period", "mech_period", "slow_period")):
+        v = glob.get(f"rates.{name}", defaults[i])
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+            raise ParameterError(f"rates.{name} = {v!r}: allowed a positive number of seconds")
+        periods.append(to_ns(float(v)))
+    rates = Rates(*periods).check()
+
+    params = {role: {**glob, **merged.get(role, {})} for role in ROLES}
+    return Scenario(
+        name=str(scen.get("name", path.stem)), path=str(path), duration_s=duration_s, model=model_name,
+        rates=rates, params=params, global_params=dict(glob), faults=tuple(faults),
+        turbines=tuple(f"wt{i + 1}" for i in range(n)), realtime=bool(scen.get("realtime", False)),
+        initial_speed=scen.get("initial.speed"), initial_wind=scen.get("initial.wind"), overrides=overrides)
+
+
+def scenario_from_dict(data: Mapping[str, Mapping[str, Any]], tmp_dir: str | Path, name: str = "inline",
+                       overrides: Iterable[str] = ()) -> Scenario:
+    """Write ``data`` (the YAML structure) to ``tmp_dir/name.yaml`` and load it (handy in tests)."""
+    p = Path(tmp_dir) / f"{name}.yaml"
+    p.write_text(yaml.safe_dump({k: {"ros__parameters": dict(v)} for k, v in data.items()}, sort_keys=False))
+    return load_scenario(p, overrides)
+
+
+__all__ = ["DEFAULT_RATES", "GLOBAL", "MODELS", "ROLES", "Scenario", "load_scenario", "parse_override",
+           "read_param_file", "replace", "scenario_from_dict"]
