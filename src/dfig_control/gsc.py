@@ -1,0 +1,186 @@
+"""Grid-side converter (GSC) controller: DC-link voltage loop, choke current loops, own SRF-PLL.
+
+001 section II-B, eqs. 3-5 (000 section 2.2a): vector control oriented on the grid (PCC) voltage;
+the d current regulates the DC-link voltage, the q current the reactive power (0: unity power
+factor). Currents are in motor convention (from the grid into the GSC), so charging the DC link
+(importing power) is ``i_gd > 0`` and exporting the rotor power at super-synchronous speed is
+``i_gd < 0``.
+
+Per control sample:
+
+1. DC voltage PI (001 eq. 5, in pu: ``2 H_dc v_dc dv_dc/dt = p_g - p_r``, ``2 H_dc = C V_dc^2 / S_b``,
+   7.9 ms for 10 mF / 1150 V / 1.667 MVA) gives the power into the DC link ``p* = PI(v_dc* - v_dc)``;
+   ``i_gd* = p* / |v_g|`` (the division keeps the loop gain during voltage dips). Tuning for
+   ``2 H_dc s^2 + kp s + ki``: ``kp = 2 zeta w_n 2 H_dc``, ``ki = w_n^2 2 H_dc`` with
+   ``w_n = 2 pi gsc_vdc_bw_hz`` (30 Hz, zeta 0.8: 8x slower than the current loop).
+2. ``i_gq* = gsc_i_q_ref``; ``|i_g*| <= i_g_max`` with priority to i_gd (the DC link).
+3. Current PIs (:class:`dfig_control.current_loop.DqCurrentLoop`, plant ``L_g``, ``R_g``) with the
+   decoupling of 001 eq. 4: ``v_c* = v_g - j w L_g i_g - PI(i_g* - i_g)`` (grid-voltage feed-forward
+   and ``w L_g`` cross terms); ``|v_c*| <= m_max v_dc k_conv``.
+4. ``m = v_c* / (v_dc k_conv)`` back to the nominal synchronous frame (angle advanced over the
+   1.5-sample delay).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from dfig_msgs_py import Rates
+from dfig_msgs_py.ports import GSC_CMD
+from dfig_plant.core import CONVERTER, RATINGS, Bases, Param, ParameterError, merge_decls, validate
+
+from .current_loop import DqCurrentLoop, from_frame, imc_gains, to_frame
+from .pi import PI
+from .pll import PLL_PARAMS, Pll, check_pll_params
+
+ROLE = "gsc_controller"
+V_DC_MIN = 0.05  # pu: floor of the measured DC voltage in m = v / (v_dc k_conv)
+V_G_MIN = 0.1  # pu: floor of |v_g| in i_gd* = p* / |v_g|
+
+GSC_OWN: tuple[Param, ...] = (
+    Param("v_dc_ref", 1.0, "pu", "DC-link voltage reference (pu of V_dc_nominal)", low=0.5, high=1.5,
+          source="000, 001: constant DC-link voltage"),
+    Param("gsc_i_q_ref", 0.0, "pu", "GSC q-axis current reference (motor convention; > 0 delivers reactive power)",
+          low=-1.0, high=1.0, source="001 section II-B: i_gq* = 0 for unity power factor"),
+    Param("gsc_current_bw_hz", 250.0, "Hz", "GSC current loop bandwidth", low=1.0, high=5000.0,
+          source="chosen: f_s / 20 at 5 kHz (phase margin 63 deg with the 1.5-sample delay)"),
+    Param("gsc_vdc_bw_hz", 30.0, "Hz", "DC-voltage loop natural frequency", low=0.1, high=1000.0,
+          source="chosen: ~8x slower than the current loop"),
+    Param("gsc_vdc_zeta", 0.8, "-", "DC-voltage loop damping ratio", low=0.2, high=5.0, source="chosen"),
+    Param("C_dc_tuning", 10e-3, "F", "DC-link capacitance the DC-voltage PI is tuned for (set equal to the plant's)",
+          low=1e-5, high=10.0, source="002 section III-D: 10 mF; MathWorks DFIG example: 10 mF"),
+    Param("gsc_decoupling", True, "-", "w L_g cross-coupling compensation of 001 eq. 4 on/off", source="001 eq. 4"),
+)
+
+PARAMS: tuple[Param, ...] = merge_decls(RATINGS, CONVERTER, PLL_PARAMS, GSC_OWN)
+
+GscCmd = GSC_CMD.type
+
+
+class GscController:
+    """Grid-side converter controller (module docstring). Role ``gsc_controller``."""
+
+    role = ROLE
+    inputs = ("meas",)
+    outputs = ("gsc_cmd",)
+
+    def __init__(self, params: Mapping[str, Any], rates: Rates) -> None:
+        p = validate(PARAMS, params, ROLE, allow_unknown=True)
+        self.p = p
+        self.period_ns = int(rates.control_ns)
+        Ts = self.period_ns * 1e-9
+        self.Ts = Ts
+        check_pll_params(p, Ts, ROLE)
+        f_s = 1.0 / Ts
+        if p.gsc_current_bw_hz > f_s / 10.0:
+            raise ParameterError(f"{ROLE}.gsc_current_bw_hz = {p.gsc_current_bw_hz!r} Hz is too high for the control "
+                                 f"period {Ts * 1e6:g} us; allowed: <= f_s/10 = {f_s / 10.0:g} Hz")
+        if p.gsc_vdc_bw_hz > p.gsc_current_bw_hz / 3.0:
+            raise ParameterError(f"{ROLE}.gsc_vdc_bw_hz = {p.gsc_vdc_bw_hz!r} Hz; allowed: <= gsc_current_bw_hz/3 "
+                                 f"= {p.gsc_current_bw_hz / 3.0:g} Hz (outer loop slower than the current loop)")
+        b = Bases.from_params(p)
+        self.bases = b
+        self.w_b = b.w
+        self.k = b.k_conv
+        self.Rg, self.Lg = float(p.R_g), float(p.L_g)
+        self.m_max, self.i_g_max = float(p.m_max), float(p.i_g_max)
+        self.v_dc_ref = float(p.v_dc_ref)
+        self.i_q_ref = float(p.gsc_i_q_ref)
+        self.decoupling = bool(p.gsc_decoupling)
+        self.H2 = float(p.C_dc_tuning) * b.V_dc ** 2 / b.S  # 2 H_dc, s
+        w_n = 2.0 * math.pi * p.gsc_vdc_bw_hz
+        p_lim = self.i_g_max
+        self.pi_dc = PI(2.0 * p.gsc_vdc_zeta * w_n * self.H2, w_n * w_n * self.H2, Ts, lo=-p_lim, hi=p_lim)
+        kp_i, ki_i = imc_gains(p.gsc_current_bw_hz, self.Lg, self.Rg, self.w_b)
+        self.iloop = DqCurrentLoop(kp_i, ki_i, Ts, sign=-1.0)
+        self.pll = Pll(p, Ts, self.w_b)
+        self._cmd = GscCmd(0.0, 0.0, 0.0, 0.0)
+        self.n_steps = 0
+        self.n_m_limited = 0
+        self.n_i_limited = 0
+        self.m_limited = False
+        self.i_limited = False
+        self.i_frame = (0.0, 0.0, 0.0, 0.0)
+
+    def _feedforward(self, w: float, v_d: float, v_q: float, i_d: float, i_q: float) -> tuple[float, float]:
+        """001 eq. 4: v_g - j w L_g i_g (grid voltage and cross terms)."""
+        if not self.decoupling:
+            return v_d, v_q
+        return v_d + w * self.Lg * i_q, v_q - w * self.Lg * i_d
+
+    def initialise(self, op: Mapping[str, tuple]) -> None:
+        """PLL and integrators such that the command equals ``op['gsc_cmd']`` at ``op['meas']``.
+
+        Without ``op['gsc_cmd']``: references = measured currents and the steady-state converter
+        voltage ``v_g - (R_g + j w L_g) i_g``."""
+        meas = op["meas"]
+        cmd = op.get("gsc_cmd")
+        self.pll.initialise_from(meas.v_sd, meas.v_sq)
+        th, w = self.pll.theta, self.pll.w
+        c, s = math.cos(th), math.sin(th)
+        v_d, v_q = to_frame(meas.v_sd, meas.v_sq, c, s)
+        i_d, i_q = to_frame(meas.i_gd, meas.i_gq, c, s)
+        v_dc = max(meas.v_dc, V_DC_MIN)
+        kdc = v_dc * self.k
+        if cmd is None:
+            vc_d = v_d - self.Rg * i_d + w * self.Lg * i_q
+            vc_q = v_q - self.Rg * i_q - w * self.Lg * i_d
+            m_d, m_q = from_frame(vc_d / kdc, vc_q / kdc, c, s)
+            cmd = GscCmd(m_d, m_q, float(meas.i_gd), float(meas.i_gq))
+        ref_d, ref_q = to_frame(cmd.i_gd_ref, cmd.i_gq_ref, c, s)
+        v_mag = math.hypot(v_d, v_q)
+        self.pi_dc.x = ref_d * max(v_mag, V_G_MIN) - self.pi_dc.kp * (self.v_dc_ref - meas.v_dc)
+        md, mq = to_frame(cmd.m_gd, cmd.m_gq, c, s)
+        ff_d, ff_q = self._feedforward(w, v_d, v_q, i_d, i_q)
+        self.iloop.reset_to_voltage(md * kdc, mq * kdc, ff_d, ff_q, ref_d - i_d, ref_q - i_q)
+        self._cmd = GscCmd(*(float(x) for x in cmd))
+
+    def output(self, port: str, t_ns: int) -> tuple:
+        if port != "gsc_cmd":
+            raise KeyError(f"{ROLE} has no output port {port!r}; outputs: gsc_cmd")
+        return self._cmd
+
+    def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
+        meas = inputs["meas"]
+        self.n_steps += 1
+        th, w = self.pll.update(meas.v_sd, meas.v_sq)
+        c, s = math.cos(th), math.sin(th)
+        v_d, v_q = to_frame(meas.v_sd, meas.v_sq, c, s)
+        i_d, i_q = to_frame(meas.i_gd, meas.i_gq, c, s)
+        v_mag = math.sqrt(v_d * v_d + v_q * v_q)
+        vg = v_mag if v_mag > V_G_MIN else V_G_MIN
+        # DC voltage loop -> i_gd* (d priority within i_g_max)
+        i_max = self.i_g_max
+        p_star = self.pi_dc.update(self.v_dc_ref - meas.v_dc, -i_max * vg, i_max * vg)
+        ref_d = p_star / vg
+        lim_q = math.sqrt(max(i_max * i_max - ref_d * ref_d, 0.0))
+        ref_q = min(max(self.i_q_ref, -lim_q), lim_q)
+        self.i_limited = self.pi_dc.saturated or ref_q != self.i_q_ref
+        self.n_i_limited += self.i_limited
+        # current loops
+        ff_d, ff_q = self._feedforward(w, v_d, v_q, i_d, i_q)
+        kdc = max(meas.v_dc, V_DC_MIN) * self.k
+        vc_d, vc_q = self.iloop.update(ref_d - i_d, ref_q - i_q, ff_d, ff_q, self.m_max * kdc)
+        self.m_limited = self.iloop.limited
+        self.n_m_limited += self.m_limited
+        self.i_frame = (ref_d, ref_q, i_d, i_q)
+        tho = th + 1.5 * self.Ts * self.w_b * (w - 1.0)
+        m_d, m_q = from_frame(vc_d / kdc, vc_q / kdc, math.cos(tho), math.sin(tho))
+        r_d, r_q = from_frame(ref_d, ref_q, c, s)
+        self._cmd = GscCmd(m_d, m_q, r_d, r_q)
+
+    def diagnostics(self) -> dict[str, str]:
+        return {
+            "pll_theta_rad": f"{self.pll.theta:.6f}",
+            "pll_w_pu": f"{self.pll.w:.6f}",
+            "modulation_limited": str(int(self.m_limited)),
+            "current_limited": str(int(self.i_limited)),
+            "steps_modulation_limited": str(self.n_m_limited),
+            "steps_current_limited": str(self.n_i_limited),
+            "i_g_ref_frame_pu": f"{self.i_frame[0]:.4f},{self.i_frame[1]:.4f}",
+            "i_g_frame_pu": f"{self.i_frame[2]:.4f},{self.i_frame[3]:.4f}",
+        }
+
+
+__all__ = ["PARAMS", "ROLE", "GscController"]

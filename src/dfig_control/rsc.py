@@ -1,0 +1,336 @@
+"""Rotor-side converter (RSC) controller: MPT power reference, P / Q_s loops, rotor current loops.
+
+Vector control in a frame oriented on the stator voltage (001 section II-C, eqs. 8-11: ``u_sd = U_s,
+u_sq = 0``) or on the stator flux (002 section II, "stator flux-oriented reference frame"), with the
+angle from the controller's own SRF-PLL (:mod:`dfig_control.pll`). Stator-flux orientation uses the
+steady-state flux ``psi_s = v_s / (j w)``, i.e. the PLL angle minus 90 deg (``R_s`` neglected): the
+two orientations differ by a constant rotation, so the loops behave identically and only the
+meaning of the frame's d/q axes changes (the port carries nominal-frame values either way).
+
+Per control sample (measurements sampled at ``t_k``, command output from ``t_{k+1}``):
+
+1. P* from :class:`dfig_control.mppt.PowerReference`; Q* = ``Q_ref`` (stator reactive power).
+2. Outer PIs (001 eq. 9, generator convention, ``G = L_m / L_s`` at |v| = 1, w = 1): the *active*
+   rotor current ``i_a = PI_P(P* - P)`` (``P_s = |v| G i_a``; total ``P ~ w_g P_s``) and the
+   *magnetising* rotor current ``i_m = |v| / (w L_m) + PI_Q(Q* - Q_s)`` (``Q_s = |v| G (i_m - |v| /
+   (w L_m))``, the feed-forward being the no-load magnetising current of 001 eq. 9's first term).
+   In the voltage frame ``i_r* = i_a - j i_m``; in the flux frame ``i_r* = i_m + j i_a``.
+   ``|i_r*| <= i_r_max`` with priority to i_a (normal) or to i_m (LVRT, :mod:`dfig_control.lvrt`:
+   ``i_m = |v| / (w L_m) + (L_s / L_m) i_q,inj``, Q loop held).
+   Tuning: ``ki = w_o / G``, ``kp = ki / a`` (the zero cancels the current loop's pole ``a``), so the
+   outer loop is ``w_o / s``: first order, ``w_o = 2 pi rsc_power_bw_hz``.
+3. Rotor current PIs (:class:`dfig_control.current_loop.DqCurrentLoop`, plant ``sigma L_r``,
+   ``R_r``) plus the cross-coupling compensation of 001 eq. 11 without its ``R_r i_r`` term (the PI
+   zero cancels ``R_r``)::
+
+       ff = j w_slip psi_r = j w_slip (sigma L_r i_r + (L_m / L_s) psi_s),  psi_r = L_r i_r + L_m i_s,
+       w_slip = w_pll - w_g
+
+   with the measured currents; ``|v_r*| <= m_max v_dc k``, ``k = k_conv / turns_ratio``.
+4. ``m = v_r* / (v_dc k)`` rotated back to the nominal synchronous frame with the angle advanced by
+   the 1.5-sample delay (``1.5 Ts w_b (w_pll - 1)``).
+
+``meas.rsc_blocked = 1``: the command is 0 and every integrator is held; on the first unblocked
+sample the loops restart from the measured state (references = measured rotor currents, voltage =
+the steady-state rotor voltage ``R_r i_r + j w_slip psi_r`` of those currents): bumpless restart.
+``model = simplified_2`` has no rotor circuit: only P_ref and Q_ref are output (000 section 3.2).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from dfig_msgs_py import Rates
+from dfig_msgs_py.ports import RSC_CMD
+from dfig_plant.core import CONVERTER, MACHINE, RATINGS, Bases, Param, ParameterError, merge_decls, validate
+
+from .current_loop import DqCurrentLoop, from_frame, imc_gains, to_frame
+from .lvrt import LVRT_PARAMS, LvrtSupport
+from .mppt import MPPT_PARAMS, PowerReference, check_mppt_params
+from .pi import PI
+from .pll import PLL_PARAMS, Pll, check_pll_params
+
+ROLE = "rsc_controller"
+V_DC_MIN = 0.05  # pu: floor of the measured DC voltage in m = v / (v_dc k)
+
+MODEL_PARAM = Param("model", "full", "-", "plant model detail: full order, simplified model I or II (000 section 3)",
+                    choices=("full", "simplified_1", "simplified_2"), source="000 sections 2-3")
+
+RSC_OWN: tuple[Param, ...] = (
+    MODEL_PARAM,
+    Param("orientation", "stator_voltage", "-", "vector-control frame of the rotor-side converter",
+          choices=("stator_voltage", "stator_flux"), source="001 eqs. 8-11 (voltage); 002 section II (flux)"),
+    Param("Q_ref", 0.0, "pu", "stator reactive-power reference, generator convention (0: unity power factor)",
+          low=-1.0, high=1.0, source="002 section II: unity power factor; 000: Q_s* = 0"),
+    Param("rsc_current_bw_hz", 250.0, "Hz", "rotor current loop bandwidth", low=1.0, high=5000.0,
+          source="chosen: f_s / 20 at 5 kHz (phase margin 63 deg with the 1.5-sample delay)"),
+    Param("rsc_power_bw_hz", 25.0, "Hz", "bandwidth of the P and Q_s loops", low=0.1, high=1000.0,
+          source="chosen: 10x slower than the current loop"),
+    Param("rsc_decoupling", True, "-", "cross-coupling compensation of 001 eq. 11 on/off",
+          source="001 eq. 11"),
+)
+
+PARAMS: tuple[Param, ...] = merge_decls(RATINGS, MACHINE, CONVERTER, PLL_PARAMS, MPPT_PARAMS, LVRT_PARAMS, RSC_OWN)
+
+RscCmd = RSC_CMD.type
+
+
+class RscController:
+    """Rotor-side converter controller (module docstring). Role ``rsc_controller``."""
+
+    role = ROLE
+    inputs = ("meas", "wind")
+    outputs = ("rsc_cmd",)
+
+    def __init__(self, params: Mapping[str, Any], rates: Rates) -> None:
+        p = validate(PARAMS, params, ROLE, allow_unknown=True)
+        self.p = p
+        self.period_ns = int(rates.control_ns)
+        Ts = self.period_ns * 1e-9
+        self.Ts = Ts
+        check_mppt_params(p, ROLE)
+        b = Bases.from_params(p)
+        self.bases = b
+        self.w_b = b.w
+        self.k_r = b.k_conv / b.turns_ratio
+        self.simplified_2 = p.model == "simplified_2"
+        self.phi = 0.0 if p.orientation == "stator_voltage" else -0.5 * math.pi
+        self.flux_frame = p.orientation == "stator_flux"
+        self.decoupling = bool(p.rsc_decoupling)
+        self.m_max, self.i_r_max = float(p.m_max), float(p.i_r_max)
+        self.Q_ref = float(p.Q_ref)
+        self.P_max = float(p.P_rated) / float(p.S_rated)
+        # machine model (same values as the plant by default)
+        self.Rr, self.Lm = float(p.Rr), float(p.Lm)
+        self.Ls, self.Lr = float(p.Lls) + self.Lm, float(p.Llr) + self.Lm
+        self.sLr = self.Lr - self.Lm * self.Lm / self.Ls
+        self.G = self.Lm / self.Ls
+        f_s = 1.0 / Ts
+        if not self.simplified_2:  # simplified_2 needs no PLL (no rotor current loops)
+            check_pll_params(p, Ts, ROLE)
+        if not self.simplified_2 and p.rsc_current_bw_hz > f_s / 10.0:
+            raise ParameterError(f"{ROLE}.rsc_current_bw_hz = {p.rsc_current_bw_hz!r} Hz is too high for the control "
+                                 f"period {Ts * 1e6:g} us; allowed: <= f_s/10 = {f_s / 10.0:g} Hz")
+        if not self.simplified_2 and p.rsc_power_bw_hz > p.rsc_current_bw_hz / 3.0:
+            raise ParameterError(f"{ROLE}.rsc_power_bw_hz = {p.rsc_power_bw_hz!r} Hz; allowed: <= rsc_current_bw_hz/3 "
+                                 f"= {p.rsc_current_bw_hz / 3.0:g} Hz (outer loop slower than the current loop)")
+        a = 2.0 * math.pi * p.rsc_current_bw_hz
+        kp_i, ki_i = imc_gains(p.rsc_current_bw_hz, self.sLr, self.Rr, self.w_b)
+        self.iloop = DqCurrentLoop(kp_i, ki_i, Ts, sign=1.0)
+        w_o = 2.0 * math.pi * p.rsc_power_bw_hz
+        ki_o = w_o / self.G
+        self.pi_P = PI(ki_o / a, ki_o, Ts, lo=-self.i_r_max, hi=self.i_r_max)
+        self.pi_Q = PI(ki_o / a, ki_o, Ts, lo=-self.i_r_max, hi=self.i_r_max)
+        self.pll = Pll(p, Ts, self.w_b)
+        self.pref = PowerReference(p, self.P_max, Ts)
+        self.lvrt = LvrtSupport(p)
+        self._cmd = RscCmd(0.0, 0.0, 0.0, 0.0, 0.0, self.Q_ref)
+        self._blocked = False
+        # diagnostics
+        self.n_steps = 0
+        self.n_m_limited = 0
+        self.n_i_limited = 0
+        self.n_lvrt = 0
+        self.m_limited = False
+        self.i_limited = False
+        self.i_frame = (0.0, 0.0, 0.0, 0.0)  # i_rd*, i_rq*, i_rd, i_rq in the control frame
+
+    # --- helpers --------------------------------------------------------------------------------
+    def _frame(self, meas, theta: float):
+        """Measured quantities in the control frame (angle theta + phi)."""
+        th = theta + self.phi
+        c, s = math.cos(th), math.sin(th)
+        i_rd, i_rq = to_frame(meas.i_rd, meas.i_rq, c, s)
+        i_sd, i_sq = to_frame(meas.i_sd, meas.i_sq, c, s)
+        return th, c, s, i_rd, i_rq, i_sd, i_sq
+
+    def _active_magnetising(self, x_d: float, x_q: float) -> tuple[float, float]:
+        """Frame (d, q) rotor current -> (active i_a, magnetising i_m)."""
+        return (x_q, x_d) if self.flux_frame else (x_d, -x_q)
+
+    def _frame_current(self, i_a: float, i_m: float) -> tuple[float, float]:
+        """(active, magnetising) -> frame (d, q): i_a - j i_m (voltage frame) or i_m + j i_a (flux frame)."""
+        return (i_m, i_a) if self.flux_frame else (i_a, -i_m)
+
+    def _feedforward(self, w_slip: float, i_rd: float, i_rq: float, i_sd: float, i_sq: float):
+        """001 eq. 11 cross terms j w_slip psi_r (without R_r i_r)."""
+        if not self.decoupling:
+            return 0.0, 0.0
+        psi_rd = self.Lr * i_rd + self.Lm * i_sd
+        psi_rq = self.Lr * i_rq + self.Lm * i_sq
+        return -w_slip * psi_rq, w_slip * psi_rd
+
+    def _i_mag(self, v_mag: float, w: float) -> float:
+        return v_mag / (w * self.Lm)
+
+    def _restart_from_measured(self, meas, th_vals, v_mag: float, w: float, P_star: float) -> None:
+        """Bumpless (re)start: references = measured rotor currents, voltage = their steady state."""
+        th, c, s, i_rd, i_rq, i_sd, i_sq = th_vals
+        i_a, i_m = self._active_magnetising(i_rd, i_rq)
+        i_a = min(max(i_a, -self.i_r_max), self.i_r_max)
+        self.pi_P.x = i_a - self.pi_P.kp * (P_star - meas.P)
+        self.pi_Q.x = (i_m - self._i_mag(v_mag, w)) - self.pi_Q.kp * (self.Q_ref - meas.Q_s)
+        w_slip = w - meas.w_g
+        psi_rd = self.Lr * i_rd + self.Lm * i_sd
+        psi_rq = self.Lr * i_rq + self.Lm * i_sq
+        v_d = self.Rr * i_rd - w_slip * psi_rq
+        v_q = self.Rr * i_rq + w_slip * psi_rd
+        ff_d, ff_q = self._feedforward(w_slip, i_rd, i_rq, i_sd, i_sq)
+        self.iloop.reset_to_voltage(v_d, v_q, ff_d, ff_q)
+
+    def _steady_command(self, meas, fv, w: float, P0: float) -> tuple:
+        """Command that holds the measured rotor currents: refs = measured, v_r = R_r i_r + j w_slip psi_r."""
+        th, c, s, i_rd, i_rq, i_sd, i_sq = fv
+        w_slip = w - meas.w_g
+        v_d = self.Rr * i_rd - w_slip * (self.Lr * i_rq + self.Lm * i_sq)
+        v_q = self.Rr * i_rq + w_slip * (self.Lr * i_rd + self.Lm * i_sd)
+        k = max(meas.v_dc, V_DC_MIN) * self.k_r
+        m_d, m_q = from_frame(v_d / k, v_q / k, c, s)
+        return RscCmd(m_d, m_q, float(meas.i_rd), float(meas.i_rq), P0, self.Q_ref)
+
+    # --- steady state (used by dfig_plant.initial) -----------------------------------------------
+    def steady_q_ref(self) -> float:
+        """Stator reactive-power reference in steady state (pu, generator convention)."""
+        return self.Q_ref
+
+    def steady_power_mode(self, v_wind: float | None = None) -> tuple[str, dict[str, Any]]:
+        """How the power reference settles: ``("mppt", {w_min, w_max, k_opt, p_max})`` for the cubic
+        curve with speed-holding regions, ``("constant", {P_ref})``, ``("speed", {w_ref})`` for
+        ``filtered_wind`` (the speed PI holds ``w_opt(v_wind)``; needs ``v_wind``) or
+        ``("table", {w, P, p_max})`` for the look-up table (steady state on the piecewise-linear curve)."""
+        r = self.pref
+        if r.mode == "constant":
+            return "constant", {"P_ref": r.P_const}
+        if r.source == "filtered_wind":
+            if v_wind is None:
+                raise ParameterError(f"{ROLE}.mppt_source = 'filtered_wind': the steady speed depends on the wind "
+                                     "speed; call steady_power_mode(v_wind)")
+            return "speed", {"w_ref": r.w_opt(float(v_wind))}
+        if r.source == "table":
+            return "table", {"w": r.table_w, "P": r.table_P, "p_max": self.P_max}
+        return "mppt", {"w_min": r.w_min, "w_max": r.w_max, "k_opt": r.k, "p_max": self.P_max}
+
+    # --- Component interface -----------------------------------------------------------------------
+    def initialise(self, op: Mapping[str, tuple]) -> None:
+        """PLL, filters and integrators such that the command equals ``op['rsc_cmd']`` at ``op['meas']``.
+
+        Without ``op['rsc_cmd']`` the command is derived from the measured state (references =
+        measured rotor currents, P_ref = measured P)."""
+        meas = op["meas"]
+        cmd = op.get("rsc_cmd")
+        wind = op.get("wind")
+        v_wind = float(wind.v_wind) if wind is not None else 0.0
+        self.pll.initialise_from(meas.v_sd, meas.v_sq)
+        P0 = float(cmd.P_ref) if cmd is not None else float(meas.P)
+        self.pref.initialise(meas.w_g, v_wind, P0)
+        self._blocked = bool(meas.rsc_blocked >= 0.5)
+        if self.simplified_2:
+            self._cmd = RscCmd(0.0, 0.0, 0.0, 0.0, P0, self.Q_ref if cmd is None else float(cmd.Q_ref))
+            return
+        theta, w = self.pll.theta, self.pll.w
+        v_mag = math.hypot(meas.v_sd, meas.v_sq)
+        fv = self._frame(meas, theta)
+        th, c, s, i_rd, i_rq, i_sd, i_sq = fv
+        if cmd is None:
+            cmd = self._steady_command(meas, fv, w, P0)
+        ref_d, ref_q = to_frame(cmd.i_rd_ref, cmd.i_rq_ref, c, s)
+        i_a0, i_m0 = self._active_magnetising(ref_d, ref_q)
+        self.pi_P.x = i_a0 - self.pi_P.kp * (P0 - meas.P)
+        self.pi_Q.x = (i_m0 - self._i_mag(v_mag, w)) - self.pi_Q.kp * (self.Q_ref - meas.Q_s)
+        v_dc = max(meas.v_dc, V_DC_MIN)
+        m_d, m_q = to_frame(cmd.m_rd, cmd.m_rq, c, s)
+        ff_d, ff_q = self._feedforward(w - meas.w_g, i_rd, i_rq, i_sd, i_sq)
+        k = v_dc * self.k_r
+        self.iloop.reset_to_voltage(m_d * k, m_q * k, ff_d, ff_q, ref_d - i_rd, ref_q - i_rq)
+        self._cmd = RscCmd(*(float(x) for x in cmd))
+
+    def output(self, port: str, t_ns: int) -> tuple:
+        if port != "rsc_cmd":
+            raise KeyError(f"{ROLE} has no output port {port!r}; outputs: rsc_cmd")
+        return self._cmd
+
+    def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
+        meas = inputs["meas"]
+        wind = inputs.get("wind")
+        v_wind = float(wind.v_wind) if wind is not None else 0.0
+        self.n_steps += 1
+        v_mag = math.sqrt(meas.v_sd * meas.v_sd + meas.v_sq * meas.v_sq)
+        if self.simplified_2:
+            P_star = self.pref.update(meas.w_g, v_wind)
+            i_inj = self.lvrt.update(v_mag)
+            self.n_lvrt += self.lvrt.active
+            self._cmd = RscCmd(0.0, 0.0, 0.0, 0.0, P_star, self.Q_ref + v_mag * i_inj)
+            return
+        theta, w = self.pll.update(meas.v_sd, meas.v_sq)
+        blocked = meas.rsc_blocked >= 0.5
+        P_star = self.pref.update(meas.w_g, v_wind, hold=blocked)
+        if blocked:
+            self._blocked = True
+            self.m_limited = self.i_limited = False
+            self._cmd = RscCmd(0.0, 0.0, 0.0, 0.0, P_star, self.Q_ref)
+            return
+        fv = self._frame(meas, theta)
+        if self._blocked:
+            self._blocked = False
+            self._restart_from_measured(meas, fv, v_mag, w, P_star)
+        self._cmd = self._compute(meas, theta, w, v_mag, P_star, fv)
+
+    def _compute(self, meas, theta: float, w: float, v_mag: float, P_star: float, fv) -> tuple:
+        th, c, s, i_rd, i_rq, i_sd, i_sq = fv
+        i_max = self.i_r_max
+        i_mag = self._i_mag(v_mag, w)
+        i_inj = self.lvrt.update(v_mag)
+        if self.lvrt.active:  # reactive priority, Q loop held
+            self.n_lvrt += 1
+            i_m = i_mag + (self.Ls / self.Lm) * i_inj
+            i_lim_m = min(abs(i_m), i_max)
+            i_m = math.copysign(i_lim_m, i_m)
+            lim_a = math.sqrt(max(i_max * i_max - i_m * i_m, 0.0))
+            i_a = self.pi_P.update(P_star - meas.P, -lim_a, lim_a)
+            self.i_limited = self.pi_P.saturated or i_lim_m < abs(i_mag + (self.Ls / self.Lm) * i_inj)
+        else:  # active priority
+            i_a = self.pi_P.update(P_star - meas.P)
+            lim_m = math.sqrt(max(i_max * i_max - i_a * i_a, 0.0))
+            i_m = i_mag + self.pi_Q.update(self.Q_ref - meas.Q_s, -lim_m - i_mag, lim_m - i_mag)
+            self.i_limited = self.pi_P.saturated or self.pi_Q.saturated
+        self.n_i_limited += self.i_limited
+        ref_d, ref_q = self._frame_current(i_a, i_m)
+        ff_d, ff_q = self._feedforward(w - meas.w_g, i_rd, i_rq, i_sd, i_sq)
+        k = max(meas.v_dc, V_DC_MIN) * self.k_r
+        v_d, v_q = self.iloop.update(ref_d - i_rd, ref_q - i_rq, ff_d, ff_q, self.m_max * k)
+        self.m_limited = self.iloop.limited
+        self.n_m_limited += self.m_limited
+        self.i_frame = (ref_d, ref_q, i_rd, i_rq)
+        # back to the nominal frame; modulation angle advanced over the 1.5-sample delay
+        tho = th + 1.5 * self.Ts * self.w_b * (w - 1.0)
+        m_d, m_q = from_frame(v_d / k, v_q / k, math.cos(tho), math.sin(tho))
+        r_d, r_q = from_frame(ref_d, ref_q, c, s)
+        return RscCmd(m_d, m_q, r_d, r_q, P_star, self.Q_ref)
+
+    def diagnostics(self) -> dict[str, str]:
+        d = {
+            "model": self.p.model,
+            "orientation": self.p.orientation,
+            "pll_theta_rad": f"{self.pll.theta:.6f}",
+            "pll_w_pu": f"{self.pll.w:.6f}",
+            "mppt_region": self.pref.region,
+            "P_ref_pu": f"{self.pref.P:.6f}",
+            "lvrt_active": str(int(self.lvrt.active)),
+            "lvrt_i_inj_pu": f"{self.lvrt.i_inj:.4f}",
+            "steps_lvrt": str(self.n_lvrt),
+        }
+        if not self.simplified_2:
+            d.update({
+                "blocked": str(int(self._blocked)),
+                "modulation_limited": str(int(self.m_limited)),
+                "current_limited": str(int(self.i_limited)),
+                "steps_modulation_limited": str(self.n_m_limited),
+                "steps_current_limited": str(self.n_i_limited),
+                "i_r_ref_frame_pu": f"{self.i_frame[0]:.4f},{self.i_frame[1]:.4f}",
+                "i_r_frame_pu": f"{self.i_frame[2]:.4f},{self.i_frame[3]:.4f}",
+            })
+        return d
+
+
+__all__ = ["PARAMS", "ROLE", "MODEL_PARAM", "RscController"]

@@ -1,0 +1,341 @@
+"""ROS services of the simulator (types only from common_interfaces) and small clients for them.
+
+Grid fault injector, per turbine (node ``/<ns>/grid_fault_injector``):
+
+* ``/<ns>/grid_fault_injector/inject`` - ``rcl_interfaces/srv/SetParameters``. The request's
+  parameters are the fault fields of the spec syntax of :func:`dfig_plant.faults.parse_fault`:
+  ``type`` (string: balanced_dip, single_phase_dip, two_phase_dip, unbalanced_dip, phase_jump,
+  frequency_step), ``at`` (double, absolute sim time, s) or ``in`` (double, s after the injector's
+  next control period), ``duration`` (s), ``residual`` *or* ``depth`` (= 1 - residual, both in
+  [0, 1]), ``phases`` (string), ``residual_a/b/c``, ``angle_deg`` or ``angle_rad``, ``freq_hz`` or
+  ``freq_pu``; integers are accepted for doubles. Or one string parameter ``spec`` holding the
+  whole spec. Response: ``results[0].successful`` and ``results[0].reason`` = what was scheduled,
+  from which to which sim time, and the injector's sim time; or why it was refused (nothing changes).
+* ``/<ns>/grid_fault_injector/clear`` - ``std_srvs/srv/Trigger``: cancel pending faults and end
+  active ones at the next control period; ``message`` lists them.
+* ``/<ns>/grid_fault_injector/list`` - ``std_srvs/srv/Trigger``: ``message`` is JSON
+  ``{"now_s": ..., "faults": [{"id", "spec", "kind", "start_s", "clear_s", "status"}, ...]}``.
+
+Recorder (node ``/recorder``, :mod:`dfig_plant.nodes.recorder`):
+
+* ``/recorder/status`` - ``std_srvs/srv/Trigger``: ``success`` = the bag is complete (every port
+  topic recorded up to the end time and the bag closed); ``message`` is JSON (bag path, counts,
+  latest stamp per topic).
+
+The plain ``ros2 service call`` forms are in ``docs/faults.md``. Clients here own a private
+node and executor, so they work next to any other executor in the process (the launcher's).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from contextlib import contextmanager
+from itertools import count
+from typing import Any, Iterable, Iterator, Mapping, NamedTuple
+
+INJECTOR_NODE = "grid_fault_injector"
+RECORDER_NODE = "recorder"
+
+SET_PARAMETERS = "rcl_interfaces/srv/SetParameters"
+TRIGGER = "std_srvs/srv/Trigger"
+
+
+class Service(NamedTuple):
+    key: str
+    name: str           # may contain {ns}
+    srv_type: str
+    server: str
+    description: str
+
+    def resolve(self, ns: str = "") -> str:
+        return self.name.format(ns=ns.strip("/"))
+
+
+SERVICES: dict[str, Service] = {s.key: s for s in (
+    Service("inject", "/{ns}/grid_fault_injector/inject", SET_PARAMETERS, INJECTOR_NODE,
+            "Schedule a grid fault: parameters = fault fields (type, at|in, duration, residual|depth, phases, "
+            "angle_deg|angle_rad, freq_hz|freq_pu) or one string 'spec'; results[0] = accepted?, reason."),
+    Service("clear", "/{ns}/grid_fault_injector/clear", TRIGGER, INJECTOR_NODE,
+            "Cancel pending faults, end active ones at the next control period."),
+    Service("list", "/{ns}/grid_fault_injector/list", TRIGGER, INJECTOR_NODE,
+            "Scheduled faults with status (JSON in message)."),
+    Service("recorder_status", "/recorder/status", TRIGGER, RECORDER_NODE,
+            "Bag recording progress; success once the bag is complete and closed (JSON in message)."),
+)}
+
+#: fault fields sent as strings; every other field is a double
+STRING_FIELDS = ("type", "phases", "phase", "spec")
+
+
+def service_name(key: str, ns: str = "wt1") -> str:
+    """Resolved service name, e.g. ``service_name('inject', 'wt1') == '/wt1/grid_fault_injector/inject'``."""
+    try:
+        return SERVICES[key].resolve(ns)
+    except KeyError:
+        raise KeyError(f"unknown service {key!r}; known: {', '.join(SERVICES)}") from None
+
+
+def srv_class(key: str) -> type:
+    if SERVICES[key].srv_type == SET_PARAMETERS:
+        from rcl_interfaces.srv import SetParameters
+        return SetParameters
+    from std_srvs.srv import Trigger
+    return Trigger
+
+
+# --- inject request encoding ------------------------------------------------------------------
+
+def split_spec(spec: str) -> dict[str, Any]:
+    """``"balanced_dip at=10 residual=0.2"`` -> ``{"type": "balanced_dip", "at": 10.0, "residual": 0.2}``
+    (syntax only; values that are not numbers stay strings; the injector validates everything)."""
+    words = spec.split()
+    if not words:
+        raise ValueError("empty fault spec; expected e.g. 'balanced_dip at=10.0 residual=0.2 duration=0.625'")
+    out: dict[str, Any] = {"type": words[0]}
+    for w in words[1:]:
+        key, eq, value = w.partition("=")
+        if not eq or key in out:
+            # let the injector report it with its full message
+            return {"spec": spec}
+        try:
+            out[key] = float(value) if key not in STRING_FIELDS else value
+        except ValueError:
+            out[key] = value
+    return out
+
+
+def inject_request(spec: "str | Mapping[str, Any]"):
+    """A ``SetParameters.Request`` carrying the fault fields (strings and doubles)."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    fields = split_spec(spec) if isinstance(spec, str) else dict(spec)
+    req = SetParameters.Request()
+    for name, value in fields.items():
+        v = ParameterValue()
+        if isinstance(value, bool):
+            v.type, v.bool_value = ParameterType.PARAMETER_BOOL, value
+        elif isinstance(value, (int, float)):
+            v.type, v.double_value = ParameterType.PARAMETER_DOUBLE, float(value)
+        else:
+            v.type, v.string_value = ParameterType.PARAMETER_STRING, str(value)
+        req.parameters.append(Parameter(name=name, value=v))
+    return req
+
+
+def request_fields(request) -> "str | dict[str, Any]":
+    """The fault a ``SetParameters.Request`` asks for: the ``spec`` string, or a field mapping.
+
+    Raises ``ValueError`` for a parameter of another type than string/double/integer, or for
+    ``spec`` combined with other fields.
+    """
+    from rcl_interfaces.msg import ParameterType
+
+    out: dict[str, Any] = {}
+    for p in request.parameters:
+        t = p.value.type
+        if t == ParameterType.PARAMETER_DOUBLE:
+            value: Any = p.value.double_value
+        elif t == ParameterType.PARAMETER_INTEGER:
+            value = float(p.value.integer_value)
+        elif t == ParameterType.PARAMETER_STRING:
+            value = p.value.string_value
+        else:
+            raise ValueError(f"fault field {p.name!r} has parameter type {t}; allowed: string (type, phases, spec) "
+                             "or double/integer (times in s, residual, depth, angles, frequencies)")
+        if p.name in out:
+            raise ValueError(f"fault field {p.name!r} given twice")
+        out[p.name] = value
+    if "spec" in out:
+        if len(out) > 1:
+            raise ValueError(f"give either one 'spec' string or the separate fault fields, not both "
+                             f"(got {', '.join(out)})")
+        if not isinstance(out["spec"], str):
+            raise ValueError("'spec' must be a string such as 'balanced_dip at=10.0 residual=0.2 duration=0.625'")
+        return out["spec"]
+    if not out:
+        raise ValueError("empty request; give 'type' and the fault fields, or one 'spec' string")
+    return out
+
+
+def inject_response(successful: bool, reason: str):
+    from rcl_interfaces.msg import SetParametersResult
+    from rcl_interfaces.srv import SetParameters
+
+    return SetParameters.Response(results=[SetParametersResult(successful=bool(successful), reason=reason)])
+
+
+# --- clients ------------------------------------------------------------------------------------
+
+class Reply(NamedTuple):
+    """Outcome of a service call: ``ok`` and the server's text (``reason`` or ``message``)."""
+
+    ok: bool
+    message: str
+
+    def json(self) -> Any:
+        return json.loads(self.message)
+
+
+class ServiceTimeout(RuntimeError):
+    """The service did not appear or did not answer in time; names it."""
+
+
+_ids = count()
+
+
+class _Caller:
+    """A private node + executor in ``context`` making blocking service calls."""
+
+    def __init__(self, context=None, name: str = "dfig_client") -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+
+        ctx = context if context is not None else rclpy.get_default_context()
+        self.node = Node(f"{name}_{os.getpid()}_{next(_ids)}", context=ctx, start_parameter_services=False)
+        self.executor = SingleThreadedExecutor(context=ctx)
+        self.executor.add_node(self.node)
+        self._clients: dict[str, Any] = {}
+
+    def client(self, key: str, ns: str):
+        name = service_name(key, ns)
+        c = self._clients.get(name)
+        if c is None:
+            c = self._clients[name] = self.node.create_client(srv_class(key), name)
+        return c
+
+    def call(self, key: str, ns: str, request, timeout_s: float):
+        c = self.client(key, ns)
+        deadline = time.monotonic() + timeout_s
+        while not c.service_is_ready():
+            if time.monotonic() > deadline:
+                raise ServiceTimeout(f"service {service_name(key, ns)} is not available (waited {timeout_s:g} s); "
+                                     "is the simulation running, with this namespace and ROS_DOMAIN_ID?")
+            self.executor.spin_once(timeout_sec=0.05)
+        future = c.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=max(0.0, deadline - time.monotonic()))
+        if not future.done():
+            c.remove_pending_request(future)
+            raise ServiceTimeout(f"service {service_name(key, ns)} did not answer within {timeout_s:g} s")
+        return future.result()
+
+    def close(self) -> None:
+        self.executor.remove_node(self.node)
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+class FaultClient:
+    """Blocking client of one turbine's fault injector services (used by ``scripts/inject_fault.py``
+    and the launcher). ``context`` defaults to rclpy's default context (already initialised)."""
+
+    def __init__(self, ns: str = "wt1", context=None, timeout_s: float = 10.0) -> None:
+        self.ns = ns.strip("/")
+        self.timeout_s = timeout_s
+        self._caller = _Caller(context, "fault_client")
+
+    def inject(self, spec: "str | Mapping[str, Any]", timeout_s: float | None = None) -> Reply:
+        """Schedule a fault (spec string or field mapping); ``Reply.ok`` False if refused."""
+        resp = self._caller.call("inject", self.ns, inject_request(spec), timeout_s or self.timeout_s)
+        if not resp.results:
+            return Reply(False, "the injector answered with no result")
+        r = resp.results[0]
+        return Reply(bool(r.successful), r.reason)
+
+    def clear(self, timeout_s: float | None = None) -> Reply:
+        from std_srvs.srv import Trigger
+
+        r = self._caller.call("clear", self.ns, Trigger.Request(), timeout_s or self.timeout_s)
+        return Reply(bool(r.success), r.message)
+
+    def list(self, timeout_s: float | None = None) -> Reply:
+        from std_srvs.srv import Trigger
+
+        r = self._caller.call("list", self.ns, Trigger.Request(), timeout_s or self.timeout_s)
+        return Reply(bool(r.success), r.message)
+
+    def close(self) -> None:
+        self._caller.close()
+
+    def __enter__(self) -> "FaultClient":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def schedule_faults(specs: Iterable["str | Mapping[str, Any]"], namespaces: Iterable[str] = ("wt1",),
+                    context=None, timeout_s: float = 10.0) -> list[Reply]:
+    """Schedule every fault on every turbine through the inject service (the launcher's hook,
+    called before the coordinator grants time). Raises ``ScenarioError`` naming the turbine and
+    the reason at the first refusal, :class:`ServiceTimeout` if an injector does not answer."""
+    from dfig_plant.core.errors import ScenarioError
+
+    specs = list(specs)
+    replies = []
+    for ns in namespaces:
+        with FaultClient(ns, context, timeout_s) as client:
+            for spec in specs:
+                r = client.inject(spec)
+                if not r.ok:
+                    raise ScenarioError(f"/{ns.strip('/')}: fault {spec!r} refused: {r.message}")
+                replies.append(r)
+    return replies
+
+
+class RecorderClient:
+    """Blocking client of ``/recorder/status``."""
+
+    def __init__(self, context=None, timeout_s: float = 10.0) -> None:
+        self.timeout_s = timeout_s
+        self._caller = _Caller(context, "recorder_client")
+
+    def status(self, timeout_s: float | None = None) -> Reply:
+        from std_srvs.srv import Trigger
+
+        r = self._caller.call("recorder_status", "", Trigger.Request(), timeout_s or self.timeout_s)
+        return Reply(bool(r.success), r.message)
+
+    def wait_complete(self, timeout_s: float = 60.0, poll_s: float = 0.2) -> dict[str, Any]:
+        """Poll until the recorder reports the bag complete; returns its status; raises
+        :class:`ServiceTimeout` with the last status otherwise."""
+        deadline = time.monotonic() + timeout_s
+        last = None
+        while time.monotonic() < deadline:
+            last = self.status(max(0.5, deadline - time.monotonic()))
+            if last.ok:
+                return last.json()
+            time.sleep(poll_s)
+        raise ServiceTimeout(f"recorder did not complete its bag within {timeout_s:g} s; last status: "
+                             f"{last.message if last else 'none'}")
+
+    def close(self) -> None:
+        self._caller.close()
+
+    def __enter__(self) -> "RecorderClient":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+@contextmanager
+def standalone_context(args: list[str] | None = None) -> Iterator[Any]:
+    """A private, initialised rclpy context for a command-line client (shut down on exit)."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(args=args, context=ctx)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+__all__ = ["FaultClient", "INJECTOR_NODE", "RECORDER_NODE", "RecorderClient", "Reply", "SERVICES", "STRING_FIELDS",
+           "Service", "ServiceTimeout", "inject_request", "inject_response", "request_fields", "schedule_faults",
+           "service_name", "split_spec", "srv_class", "standalone_context"]

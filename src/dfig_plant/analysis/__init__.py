@@ -1,0 +1,24 @@
+"""Analysis of recorded runs (no ROS import): bag reading, metrics, paper-style plots, comparisons.
+
+* :mod:`.runs` - :func:`read_bag` (rosbag2 MCAP/sqlite3 -> :class:`Run` per turbine) and the derived
+  :func:`signal` (speed, P MW, grid current kA, ...);
+* :mod:`.metrics` - steady value, extrema, peak, settling time, dominant frequency, envelope,
+  damping ratio, oscillation duration, energy;
+* :mod:`.report` - all metrics of a run (:func:`analyse_run`) and comparisons (000 Table 1 style);
+* :mod:`.plots` - stacked time plots and overlays (matplotlib Agg, PNG).
+"""
+
+from . import metrics
+from .metrics import (Duration, Extrema, Oscillation, Peak, Settling, damping_ratio, dominant_frequency, energy,
+                      envelope, extrema, oscillation_duration, peak, resample_uniform, settling_time, steady_value)
+from .report import Options, analyse_run, compare, detect_events, format_comparison, format_run_table
+from .runs import (SIGNAL_KEYS, BagData, BagReadError, Run, Series, Signal, bases_from, parse_joint_state, read_bag,
+                   signal)
+
+__all__ = [
+    "BagData", "BagReadError", "Duration", "Extrema", "Options", "Oscillation", "Peak", "Run", "SIGNAL_KEYS",
+    "Series", "Settling", "Signal", "analyse_run", "bases_from", "compare", "damping_ratio", "detect_events",
+    "dominant_frequency", "energy", "envelope", "extrema", "format_comparison", "format_run_table", "metrics",
+    "oscillation_duration", "parse_joint_state", "peak", "read_bag", "resample_uniform", "settling_time", "signal",
+    "steady_value",
+]

@@ -1,0 +1,392 @@
+"""Metrics of a recorded time series ``(t [s], y)``: the numbers the papers read off their figures.
+
+* :func:`steady_value` - mean over a final window (000 Table 1 steady-state outputs);
+* :func:`extrema`, :func:`peak` - min/max and the largest excursion from a reference, with their
+  times (001 section IV: peak power 1.1 pu, peak speed 1.219 pu at fault clearing);
+* :func:`settling_time` - when the signal enters a band around its final value for good;
+* :func:`dominant_frequency` - FFT peak (linear detrend, Hann window, zero padding, parabolic
+  interpolation on the log magnitude) for speed, torsional torque or power oscillations (002
+  section III-C: shaft mode 1.44-4.55 Hz; reference_data.md: 1.63 Hz for the 001 shaft);
+* :func:`envelope`, :func:`damping_ratio`, :func:`oscillation_duration` - the decaying
+  oscillation: its envelope, damping from the logarithmic decrement, and how long it stays above a
+  threshold (001: "keeps oscillating until t = 3.5 s" for the two-mass shaft);
+* :func:`energy` - the integral of power over a window.
+
+All functions take numpy arrays (``t`` non-decreasing, seconds), ignore non-finite samples and
+raise ``ValueError`` naming what was wrong with the input. Windows ``[t0, t1]`` are inclusive;
+``None`` means the start / end of the record.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.ndimage import uniform_filter1d
+from scipy.signal import find_peaks
+
+
+class Extrema(NamedTuple):
+    min: float
+    t_min: float
+    max: float
+    t_max: float
+
+
+class Peak(NamedTuple):
+    value: float      # the signal's value at the peak
+    time: float       # time of the peak sample [s]
+    deviation: float  # value - reference (signed)
+
+
+class Settling(NamedTuple):
+    time_s: float      # t_settled - t_event (nan if it never settles inside the record)
+    t_settled: float   # last entry into the band [s] (nan if not settled)
+    final: float       # value the band is centred on
+    band: float        # half-width of the band (signal units)
+    settled: bool
+
+
+class Oscillation(NamedTuple):
+    freq_hz: float       # interpolated frequency of the spectral peak
+    amplitude: float     # amplitude of an equivalent steady sine over the window (Hann-corrected)
+    resolution_hz: float  # 1 / window length (the unpadded bin width)
+
+
+class Duration(NamedTuple):
+    t_last_above: float  # time of the last envelope peak >= threshold [s] (nan if none)
+    duration_s: float    # t_last_above - t0 (0 if never above)
+    threshold: float
+    ongoing: bool        # the last envelope peak of the window is still above the threshold
+
+
+# --- input handling ----------------------------------------------------------------------------
+
+def _clean(t, y) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(t, dtype=float).ravel()
+    y = np.asarray(y, dtype=float).ravel()
+    if t.shape != y.shape:
+        raise ValueError(f"t has {t.size} samples but y has {y.size}; allowed: equal lengths")
+    ok = np.isfinite(t) & np.isfinite(y)
+    t, y = t[ok], y[ok]
+    if t.size and np.any(np.diff(t) < 0):
+        raise ValueError("t is not sorted; allowed: non-decreasing sample times")
+    return t, y
+
+
+def _window(t, y, t0: float | None, t1: float | None, min_samples: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    t, y = _clean(t, y)
+    lo = -math.inf if t0 is None else t0
+    hi = math.inf if t1 is None else t1
+    if lo > hi:
+        raise ValueError(f"window [{t0}, {t1}] s is empty; allowed: t0 <= t1")
+    sel = (t >= lo) & (t <= hi)
+    if int(sel.sum()) < min_samples:
+        span = f"[{t[0]:.6g}, {t[-1]:.6g}] s" if t.size else "no finite samples"
+        raise ValueError(f"window [{t0}, {t1}] s holds {int(sel.sum())} samples of a record covering {span}; "
+                         f"allowed: at least {min_samples}")
+    return t[sel], y[sel]
+
+
+def resample_uniform(t, y, dt: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Linear interpolation onto a uniform grid of step ``dt`` (default: the median sample step).
+
+    Returns the input unchanged if it is already uniform to 1e-6 of a step (repeated time stamps
+    are averaged first).
+    """
+    t, y = _clean(t, y)
+    if t.size < 2:
+        return t, y
+    if np.any(np.diff(t) == 0):
+        tu, inv = np.unique(t, return_inverse=True)
+        y = np.bincount(inv, weights=y) / np.bincount(inv)
+        t = tu
+        if t.size < 2:
+            return t, y
+    d = np.diff(t)
+    step = float(np.median(d)) if dt is None else float(dt)
+    if step <= 0:
+        raise ValueError(f"resampling step {step} s; allowed: > 0")
+    if dt is None and np.max(np.abs(d - step)) <= 1e-6 * step:
+        return t, y
+    n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
+    tu = t[0] + step * np.arange(n)
+    return tu, np.interp(tu, t, y)
+
+
+def _odd(n_samples: float) -> int:
+    """Nearest odd integer >= 1: a centred moving average needs an odd length (no half-sample shift)."""
+    n = max(int(round(n_samples)), 1)
+    return n if n % 2 else n + 1
+
+
+def _interp_at(t: np.ndarray, y: np.ndarray, x: float) -> float:
+    return float(np.interp(x, t, y))
+
+
+# --- values ------------------------------------------------------------------------------------
+
+def steady_value(t, y, window_s: float = 1.0, t_end: float | None = None) -> float:
+    """Mean of ``y`` over ``[t_end - window_s, t_end]`` (``t_end`` default: the last sample).
+
+    A window shorter than one sample step gives the last sample at or before ``t_end``.
+    """
+    if window_s < 0:
+        raise ValueError(f"window_s = {window_s}; allowed: >= 0")
+    t, y = _clean(t, y)
+    if t.size == 0:
+        raise ValueError("no finite samples; allowed: at least one")
+    te = t[-1] if t_end is None else t_end
+    sel = (t >= te - window_s) & (t <= te)
+    if not np.any(sel):
+        before = t <= te
+        if not np.any(before):
+            raise ValueError(f"t_end = {te} s is before the first sample ({t[0]} s)")
+        return float(y[before][-1])
+    return float(np.mean(y[sel]))
+
+
+def extrema(t, y, t0: float | None = None, t1: float | None = None) -> Extrema:
+    """Minimum and maximum of ``y`` in ``[t0, t1]`` with the times of their first occurrence."""
+    t, y = _window(t, y, t0, t1)
+    i, j = int(np.argmin(y)), int(np.argmax(y))
+    return Extrema(float(y[i]), float(t[i]), float(y[j]), float(t[j]))
+
+
+def peak(t, y, t0: float | None = None, t1: float | None = None, reference: float | None = None,
+         kind: str = "abs") -> Peak:
+    """Peak of ``y`` in ``[t0, t1]``.
+
+    ``kind``: ``"max"`` (highest value), ``"min"`` (lowest), ``"abs"`` (largest ``|y - reference|``;
+    ``reference`` defaults to the first sample of the window, i.e. the pre-event value when the
+    window starts at the event). The time is that of the peak sample (first occurrence).
+    """
+    t, y = _window(t, y, t0, t1)
+    ref = float(y[0]) if reference is None else float(reference)
+    if kind == "max":
+        i = int(np.argmax(y))
+    elif kind == "min":
+        i = int(np.argmin(y))
+    elif kind == "abs":
+        i = int(np.argmax(np.abs(y - ref)))
+    else:
+        raise ValueError(f"kind = {kind!r}; allowed: 'max', 'min', 'abs'")
+    return Peak(float(y[i]), float(t[i]), float(y[i] - ref))
+
+
+def energy(t, p, t0: float | None = None, t1: float | None = None) -> float:
+    """Trapezoidal integral of ``p`` over ``[t0, t1]`` (in ``p``'s unit times seconds: MW -> MJ).
+
+    Window ends that fall between samples are interpolated, so the result does not depend on
+    where the window cuts the record.
+    """
+    t, p = _clean(t, p)
+    if t.size < 2:
+        return 0.0
+    a = t[0] if t0 is None else max(t0, t[0])
+    b = t[-1] if t1 is None else min(t1, t[-1])
+    if b <= a:
+        return 0.0
+    inner = (t > a) & (t < b)
+    tt = np.concatenate(([a], t[inner], [b]))
+    pp = np.concatenate(([_interp_at(t, p, a)], p[inner], [_interp_at(t, p, b)]))
+    return float(np.trapezoid(pp, tt))
+
+
+def settling_time(t, y, t_event: float | None = None, band: float = 0.02, band_abs: float | None = None,
+                  final: float | None = None, final_window_s: float = 1.0, t1: float | None = None,
+                  smooth_s: float = 0.0, min_hold_s: float | None = None) -> Settling:
+    """Time after ``t_event`` at which ``y`` enters ``final +/- band`` for the last time.
+
+    The band half-width is ``band_abs`` if given, else ``band`` times the largest deviation
+    ``max |y - final|`` after the event (for a step this is the step size: ``band = 0.02`` gives
+    the usual 2 % settling time, e.g. ``tau ln 50`` for a first-order lag; for a dip and recovery
+    it is the largest excursion). ``final`` defaults to :func:`steady_value` over the last
+    ``final_window_s``. The crossing time is interpolated linearly between samples.
+    ``smooth_s > 0`` first applies a centred moving average of that length (to ignore switching
+    ripple). Not settled (``nan``) if the signal is still outside the band at the end, or entered it
+    less than ``min_hold_s`` (default 5 % of the time from the event to the end) before the end.
+    """
+    if band <= 0 and band_abs is None:
+        raise ValueError(f"band = {band}; allowed: > 0 (or give band_abs)")
+    if band_abs is not None and band_abs <= 0:
+        raise ValueError(f"band_abs = {band_abs}; allowed: > 0")
+    t, y = _window(t, y, t_event, t1, min_samples=2)
+    te = float(t[0]) if t_event is None else float(t_event)
+    if smooth_s > 0:
+        t, y = resample_uniform(t, y)
+        n = _odd(smooth_s / (t[1] - t[0]))
+        if n > 1:
+            y = uniform_filter1d(y, n, mode="nearest")
+    fin = steady_value(t, y, final_window_s) if final is None else float(final)
+    dev = np.abs(y - fin)
+    big = float(np.max(dev))
+    if band_abs is None and big <= 1e-12 * max(1.0, abs(fin)):  # constant (to rounding)
+        return Settling(0.0, te, fin, 0.0, True)
+    half = float(band_abs) if band_abs is not None else band * big
+    out = np.nonzero(dev > half)[0]
+    if out.size == 0:
+        return Settling(0.0, te, fin, half, True)
+    i = int(out[-1])
+    if i == dev.size - 1:
+        return Settling(math.nan, math.nan, fin, half, False)
+    d0, d1 = dev[i], dev[i + 1]
+    frac = (d0 - half) / (d0 - d1) if d0 != d1 else 1.0
+    tc = float(t[i] + frac * (t[i + 1] - t[i]))
+    hold = 0.05 * (float(t[-1]) - te) if min_hold_s is None else float(min_hold_s)
+    if float(t[-1]) - tc < hold:  # inside only at the very end (ripple crossing the band): not settled
+        return Settling(math.nan, math.nan, fin, half, False)
+    return Settling(tc - te, tc, fin, half, True)
+
+
+# --- oscillations ------------------------------------------------------------------------------
+
+def dominant_frequency(t, y, t0: float | None = None, t1: float | None = None, f_min: float = 0.0,
+                       f_max: float | None = None, detrend: str | None = "linear", pad: int = 8) -> Oscillation:
+    """Frequency of the largest spectral peak of ``y`` in ``[f_min, f_max]`` Hz.
+
+    The window's samples are put on a uniform grid, detrended (``"linear"``, ``"constant"`` or
+    None), multiplied by a Hann window and zero-padded to ``pad`` times their length; the peak bin
+    is refined by a parabola through the log magnitudes of it and its neighbours (for a Hann
+    window this leaves a bias far below 1 % of a bin). DC is never chosen. ``amplitude`` is that
+    of a steady sine giving the same peak (Hann coherent gain 1/2 corrected); for a decaying
+    oscillation it is the window-average amplitude.
+    """
+    t, y = _window(t, y, t0, t1, min_samples=8)
+    t, y = resample_uniform(t, y)
+    n = y.size
+    if n < 8:
+        raise ValueError(f"{n} distinct samples in the window; allowed: at least 8")
+    dt = float(t[1] - t[0])
+    if detrend == "linear":
+        x = t - t.mean()
+        y = y - y.mean() - x * (np.dot(x, y - y.mean()) / np.dot(x, x))
+    elif detrend == "constant":
+        y = y - y.mean()
+    elif detrend is not None:
+        raise ValueError(f"detrend = {detrend!r}; allowed: 'linear', 'constant', None")
+    w = np.hanning(n)
+    nfft = 1 << int(math.ceil(math.log2(max(pad, 1) * n)))
+    mag = np.abs(np.fft.rfft(y * w, nfft))
+    f = np.fft.rfftfreq(nfft, dt)
+    hi = f[-1] if f_max is None else min(f_max, f[-1])
+    if f_min < 0 or hi <= f_min:
+        raise ValueError(f"frequency band [{f_min}, {f_max}] Hz with Nyquist {f[-1]:.6g} Hz; "
+                         "allowed: 0 <= f_min < f_max")
+    sel = np.nonzero((f >= f_min) & (f <= hi) & (f > 0))[0]
+    if sel.size == 0:
+        raise ValueError(f"no FFT bin in [{f_min}, {f_max}] Hz (bin width {f[1]:.6g} Hz); widen the band "
+                         "or the window")
+    k = int(sel[np.argmax(mag[sel])])
+    fk, peak_mag = float(f[k]), float(mag[k])
+    if 0 < k < mag.size - 1 and mag[k - 1] > 0 and mag[k + 1] > 0 and mag[k] > 0:
+        a, b, c = np.log(mag[k - 1]), np.log(mag[k]), np.log(mag[k + 1])
+        den = a - 2 * b + c
+        if den < 0:
+            p = 0.5 * (a - c) / den
+            fk = float(f[k] + p * (f[1] - f[0]))
+            peak_mag = float(np.exp(b - 0.25 * (a - c) * p))
+    amp = 2.0 * peak_mag / float(w.sum())
+    return Oscillation(fk, amp, 1.0 / (n * dt))
+
+
+def _turning_points(y: np.ndarray, distance: int) -> np.ndarray:
+    """Indices of alternating maxima and minima (of two same-kind neighbours the more extreme one)."""
+    imax, _ = find_peaks(y, distance=distance)
+    imin, _ = find_peaks(-y, distance=distance)
+    idx = np.concatenate([imax, imin])
+    kind = np.concatenate([np.ones(imax.size, int), -np.ones(imin.size, int)])
+    order = np.argsort(idx, kind="stable")
+    out: list[int] = []
+    kinds: list[int] = []
+    for i, k in zip(idx[order], kind[order]):
+        if kinds and kinds[-1] == k:
+            if k * y[i] > k * y[out[-1]]:
+                out[-1] = int(i)
+            continue
+        out.append(int(i))
+        kinds.append(int(k))
+    return np.asarray(out, dtype=int)
+
+
+def envelope(t, y, freq_hz: float | None = None, t0: float | None = None, t1: float | None = None,
+             f_min: float = 0.0, f_max: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Envelope of an oscillation at its turning points: ``(t_k, a_k)``.
+
+    Turning points ``e_k`` alternate maxima and minima (those closer than 0.35 period of
+    ``freq_hz`` - default :func:`dominant_frequency` of the window - are merged, which rejects
+    ripple at other frequencies). The amplitude at an interior turning point is its distance from
+    the chord through its two neighbours, halved: ``a_k = |y_k - (y_k-1 + y_k+1) / 2| / 2`` (the
+    mean of the two half swings around it). The chord removes a drift under the oscillation to first
+    order (the speed recovering after a fault); for ``A exp(-sigma t) sin(w t)`` successive ``a_k``
+    shrink by exactly ``exp(-sigma pi / w)``. The first and last turning points have no envelope
+    value, so the envelope ends up to one period before the record.
+    """
+    t, y = _window(t, y, t0, t1, min_samples=8)
+    t, y = resample_uniform(t, y)
+    f = dominant_frequency(t, y, f_min=f_min, f_max=f_max).freq_hz if freq_hz is None else float(freq_hz)
+    if f <= 0:
+        raise ValueError(f"freq_hz = {f}; allowed: > 0")
+    dt = float(t[1] - t[0])
+    e = _turning_points(y, max(int(0.35 / (f * dt)), 1))
+    if e.size < 3:
+        return np.zeros(0), np.zeros(0)
+    ye = y[e]
+    return t[e[1:-1]], 0.5 * np.abs(ye[1:-1] - 0.5 * (ye[:-2] + ye[2:]))
+
+
+def damping_ratio(t, y, freq_hz: float | None = None, t0: float | None = None, t1: float | None = None,
+                  floor_rel: float = 0.05, f_min: float = 0.0, f_max: float | None = None) -> float:
+    """Damping ratio ``zeta`` of a decaying (or growing) oscillation from its :func:`envelope`.
+
+    A straight line is fitted to ``ln(a_k)`` over the envelope from its largest value on (for a
+    growing oscillation: up to it) while it stays above ``floor_rel`` times that (below, noise dominates):
+    slope ``-sigma``, then ``zeta = sigma / sqrt(sigma^2 + (2 pi f)^2)``. ``nan`` with fewer than 3
+    usable envelope points; negative for a growing oscillation.
+    """
+    t, y = _window(t, y, t0, t1, min_samples=8)
+    f = dominant_frequency(t, y, f_min=f_min, f_max=f_max).freq_hz if freq_hz is None else float(freq_hz)
+    te, a = envelope(t, y, f)
+    if te.size < 3:
+        return math.nan
+    j = int(np.argmax(a))
+    if j == a.size - 1:  # growing: the swings before the largest, from the first one above the floor
+        keep = a >= floor_rel * a[j]
+        start = int(np.argmax(keep))
+        te, a = te[start:], a[start:]
+    else:  # decaying: from the largest swing until the first one below the floor
+        te, a = te[j:], a[j:]
+        below = a < floor_rel * a[0]
+        if np.any(below):
+            stop = int(np.argmax(below))
+            te, a = te[:stop], a[:stop]
+    if te.size < 3 or np.any(a <= 0):
+        return math.nan
+    sigma = -float(np.polyfit(te, np.log(a), 1)[0])
+    w = 2 * math.pi * f
+    return sigma / math.sqrt(sigma * sigma + w * w)
+
+
+def oscillation_duration(t, y, threshold: float | None = None, threshold_rel: float = 0.05,
+                         t0: float | None = None, t1: float | None = None, freq_hz: float | None = None,
+                         f_min: float = 0.0, f_max: float | None = None) -> Duration:
+    """How long an oscillation stays above a threshold after ``t0``.
+
+    The threshold is ``threshold`` (signal units: the amplitude of a sine) or ``threshold_rel``
+    times the largest :func:`envelope` value. Returns the time of the last envelope point (a turning
+    point) at or above it and its distance from ``t0`` (the window start): resolution half a period.
+    ``ongoing`` is true when the last envelope point of the window is still above the threshold
+    (the oscillation outlasts the record).
+    """
+    t, y = _window(t, y, t0, t1, min_samples=8)
+    start = float(t[0]) if t0 is None else float(t0)
+    te, a = envelope(t, y, freq_hz, f_min=f_min, f_max=f_max)
+    if te.size == 0:
+        return Duration(math.nan, 0.0, math.nan if threshold is None else float(threshold), False)
+    thr = float(threshold) if threshold is not None else threshold_rel * float(a.max())
+    above = np.nonzero(a >= thr)[0]
+    if above.size == 0:
+        return Duration(math.nan, 0.0, thr, False)
+    tl = float(te[above[-1]])
+    return Duration(tl, tl - start, thr, bool(above[-1] == a.size - 1))

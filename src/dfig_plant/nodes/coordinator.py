@@ -1,0 +1,295 @@
+"""The coordinator: owns simulated time in the ROS graph (handshake, horizon, /clock, end).
+
+1. **Handshake.** Every lockstep node reports on ``/sim/status`` its matched endpoints. The
+   coordinator waits until every expected node has reported, each of its subscriptions has a
+   matched publisher, and each of its publishers has matched at least as many subscriptions as
+   the graph is expected to have (the consumers of the port among all roles, a replaced role
+   counting as present, plus recorders) and as it discovers. Only then does any node publish.
+2. **Horizon.** It publishes on ``/sim/horizon`` (latched) the time ``H`` below which nodes may
+   step. Deterministic mode: ``H = min(t_end, m + W)`` rounded down to the grant quantum (the
+   slow period), with ``m`` the slowest node's progress and ``W`` the window (at most half the
+   port history, :func:`dfig_msgs_py.topics.max_window_ns`), so chunks keep /clock and the
+   progress bar moving and bound how far a producer runs ahead. The horizon never influences what
+   is computed, only when: results are independent of it. Realtime mode: ``H`` also follows wall
+   time (``speed`` sim-s per wall-s); when the slowest node lags wall time by more than the
+   tolerance the lag and an overrun count are reported on ``/diagnostics``.
+3. **/clock** is ``m`` (published when it advances). **End**: every expected node at ``t_end``.
+
+The launcher (``scripts/run_scenario.py``) embeds :class:`Coordinator`; ``main`` runs it alone
+(e.g. on one host of a multi-host run) for a scenario and an expected node set.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any, Callable, Iterable, Mapping, NamedTuple, Sequence
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from dfig_msgs_py import topics
+from dfig_msgs_py.ports import Rates
+
+PHASES = ("handshake", "ready", "running", "done", "failed")
+
+
+class ExpectedGraph(NamedTuple):
+    """What the coordinator waits for: lockstep node names and per-topic subscriber counts."""
+
+    nodes: tuple[str, ...]                 # fully qualified names of the lockstep nodes
+    min_subscribers: dict[str, int]        # topic -> subscriptions every publisher must have matched
+    ports: tuple[str, ...]                 # every port topic of every turbine
+
+
+def expected_graph(scenarios: Mapping[str, Any], factory: Any, without: Iterable[str] = (),
+                   extra_subscribers: int = 0) -> ExpectedGraph:
+    """The graph of turbines ``scenarios`` (namespace -> Scenario) built by ``factory``.
+
+    Roles in ``without`` are replaced by user nodes: they are not expected to report, but their
+    ports are (someone must publish their outputs and consume their inputs).
+    ``extra_subscribers``: non-stepping subscribers of every port that must be matched before the
+    start (recorders, probes).
+    """
+    without = tuple(without)
+    nodes, counts, ports = [], {}, []
+    for ns, scenario in scenarios.items():
+        comps = factory.construct(scenario)
+        for role in without:
+            if role not in comps:
+                raise KeyError(f"--without {role}: not a role of model {scenario.model!r}; "
+                               f"allowed: {', '.join(comps)}")
+        for role, c in comps.items():
+            if role not in without:
+                nodes.append(f"/{ns}/{role}")
+            for port in c.outputs:
+                topic = topics.port_topic(ns, port)
+                ports.append(topic)
+                counts.setdefault(topic, extra_subscribers)
+            for port in c.inputs:
+                topic = topics.port_topic(ns, port)
+                counts[topic] = counts.get(topic, extra_subscribers) + 1
+    return ExpectedGraph(tuple(nodes), counts, tuple(ports))
+
+
+class Coordinator(Node):
+    """See module docstring. ``t_end_ns``: end of the run (a multiple of the control period)."""
+
+    def __init__(self, expected: ExpectedGraph, t_end_ns: int, rates: Rates, *, realtime: bool = False,
+                 speed: float = 1.0, window_s: float = 0.5, rt_tolerance_s: float = 0.05,
+                 node_name: str = "coordinator", **node_kwargs: Any) -> None:
+        super().__init__(node_name, **node_kwargs)
+        self.expected = expected
+        self.t_end_ns = int(t_end_ns)
+        self.rates = rates
+        self.realtime = bool(realtime)
+        self.speed = float(speed)
+        w = min(int(window_s * 1e9), topics.max_window_ns(rates.control_ns))
+        self.quantum_ns = rates.slow_ns if w >= rates.slow_ns else rates.control_ns
+        self.window_ns = max(self.quantum_ns, w - w % self.quantum_ns)
+        self.rt_tolerance_ns = int(rt_tolerance_s * 1e9)
+        self.phase = "handshake"
+        self.failure: str | None = None
+        self.status: dict[str, topics.Status] = {}
+        self.progress_ns = 0
+        self.horizon_ns = 0
+        self.overruns = 0
+        self.max_lag_ns = 0
+        self._lagging = False
+        self.wall_start: float | None = None
+        self.wall_end: float | None = None
+        self.on_progress: Callable[[int], None] | None = None
+        self.on_finish: Callable[[], None] | None = None
+        self._horizon_pub = self.create_publisher(Clock, topics.topic_name("horizon"), topics.HORIZON_QOS)
+        self._clock_pub = self.create_publisher(Clock, topics.topic_name("clock"), topics.CLOCK_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics.topic_name("diagnostics"),
+                                               topics.DIAGNOSTICS_QOS)
+        self._status_sub = self.create_subscription(JointState, topics.topic_name("status"), self._on_status,
+                                                    topics.STATUS_QOS)
+        self._timer = self.create_timer(0.02, self._on_timer)
+        self._diag_timer = self.create_timer(1.0, self.publish_diagnostics)
+
+    # ---- handshake ----------------------------------------------------------------------------
+    def missing(self) -> list[str]:
+        """What the handshake still waits for (empty when every node may start)."""
+        out = []
+        for name in self.expected.nodes:
+            st = self.status.get(name)
+            if st is None:
+                out.append(f"{name}: not started or not discovered yet")
+                continue
+            for key, n in st.matched.items():
+                kind, _, topic = key.partition(":")
+                if kind == "sub" and n < 1:
+                    out.append(f"{name}: no publisher matched on {topic}")
+                elif kind == "pub":
+                    need = max(self.expected.min_subscribers.get(topic, 0), self.count_subscribers(topic))
+                    if n < need:
+                        out.append(f"{name}: {topic} matched {n} of {need} subscribers")
+        return out
+
+    def handshake_ok(self) -> bool:
+        return self.phase in ("handshake", "ready") and not self.missing()
+
+    def start(self) -> None:
+        """Begin granting time (call once :meth:`handshake_ok`; the launcher schedules faults first)."""
+        if self.phase not in ("handshake", "ready"):
+            raise RuntimeError(f"coordinator: start() in phase {self.phase}")
+        self.phase = "running"
+        self.wall_start = time.perf_counter()
+        self._grant()
+
+    # ---- progress -----------------------------------------------------------------------------
+    def _on_status(self, msg: JointState) -> None:
+        st = topics.unpack_status(msg)
+        if st.node not in self.expected.nodes:
+            return
+        prev = self.status.get(st.node)
+        if prev is not None and prev.t_ns > st.t_ns and st.state != "error":
+            st = st._replace(t_ns=prev.t_ns)   # a late heartbeat
+        self.status[st.node] = st
+        if st.state == "error" and self.phase not in ("done", "failed"):
+            self._fail(f"node {st.node} failed at t = {st.t_ns * 1e-9:.6f} s (see its log and /diagnostics)")
+            return
+        if self.phase != "running":
+            return
+        if len(self.status) < len(self.expected.nodes):
+            return
+        m = min(s.t_ns for s in self.status.values())
+        if m > self.progress_ns:
+            self.progress_ns = m
+            self._clock_pub.publish(topics.pack_clock(min(m, self.t_end_ns)))
+            if self.on_progress is not None:
+                self.on_progress(min(m, self.t_end_ns))
+        if m >= self.t_end_ns:
+            self.phase = "done"
+            self.wall_end = time.perf_counter()
+            self.publish_diagnostics()
+            if self.on_finish is not None:
+                self.on_finish()
+            return
+        self._grant()
+
+    def _target_ns(self) -> int:
+        q = self.quantum_ns
+        h = self.progress_ns + self.window_ns
+        if self.realtime and self.wall_start is not None:
+            wall = int((time.perf_counter() - self.wall_start) * self.speed * 1e9)
+            h = min(h, wall + q)
+        h -= h % q
+        return min(h, self.t_end_ns)
+
+    def _grant(self) -> None:
+        h = self._target_ns()
+        if h > self.horizon_ns:
+            self.horizon_ns = h
+            self._horizon_pub.publish(topics.pack_clock(h))
+
+    def _on_timer(self) -> None:
+        if self.phase == "handshake" and self.handshake_ok():
+            self.phase = "ready"
+        if self.phase != "running":
+            return
+        if self.realtime:
+            self._grant()
+            wall = int((time.perf_counter() - self.wall_start) * self.speed * 1e9)
+            lag = min(wall, self.t_end_ns) - self.progress_ns
+            self.max_lag_ns = max(self.max_lag_ns, lag)
+            over = lag > self.rt_tolerance_ns
+            if over and not self._lagging:
+                self.overruns += 1
+                self.get_logger().warning(f"realtime overrun: sim time lags wall time by {lag * 1e-6:.1f} ms")
+            self._lagging = over
+
+    def _fail(self, message: str) -> None:
+        self.phase = "failed"
+        self.failure = message
+        self.wall_end = time.perf_counter()
+        self.get_logger().error(message)
+        self.publish_diagnostics()
+        if self.on_finish is not None:
+            self.on_finish()
+
+    # ---- reporting ----------------------------------------------------------------------------
+    @property
+    def sim_per_wall(self) -> float:
+        """Simulated seconds per wall second since :meth:`start`."""
+        if self.wall_start is None:
+            return 0.0
+        wall = (self.wall_end or time.perf_counter()) - self.wall_start
+        return self.progress_ns * 1e-9 / wall if wall > 0 else math.inf
+
+    def publish_diagnostics(self) -> None:
+        level = "error" if self.failure else ("warn" if self.overruns else "ok")
+        values = {"phase": self.phase, "t_sim_s": f"{self.progress_ns * 1e-9:.6f}",
+                  "t_end_s": f"{self.t_end_ns * 1e-9:.6f}", "horizon_s": f"{self.horizon_ns * 1e-9:.6f}",
+                  "window_s": f"{self.window_ns * 1e-9:.6f}", "realtime": self.realtime,
+                  "sim_s_per_wall_s": f"{self.sim_per_wall:.3f}", "nodes": len(self.expected.nodes),
+                  "realtime_overruns": self.overruns, "realtime_max_lag_ms": f"{self.max_lag_ns * 1e-6:.1f}"}
+        if self.phase == "handshake":
+            values["waiting_for"] = "; ".join(self.missing()[:10])
+        st = topics.diagnostic_status(self.get_fully_qualified_name(), level, self.failure or self.phase, values)
+        self._diag_pub.publish(topics.diagnostic_array(self.progress_ns, [st]))
+
+
+# --- standalone ----------------------------------------------------------------------------------
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """Run the coordinator alone: ``python -m dfig_plant.nodes.coordinator --ros-args -p scenario:=FILE
+    [-p overrides:=[...]] [-p without:=[rsc_controller]] [-p realtime:=true] [-p extra_subscribers:=1]``.
+    Exits 0 at the end of the run, 1 if a node fails."""
+    import importlib
+
+    import rclpy
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+    from rclpy.parameter import Parameter
+
+    from dfig_plant.core.component import to_ns
+    from dfig_plant.scenario import load_scenario
+
+    rclpy.init(args=args)
+    rc = 0
+    node = None
+    try:
+        probe = Node("coordinator_parameters")
+        ro = ParameterDescriptor(read_only=True)
+        path = probe.declare_parameter("scenario", "", ro).value
+        overrides = probe.declare_parameter("overrides", Parameter.Type.STRING_ARRAY, ro).value or []
+        without = probe.declare_parameter("without", Parameter.Type.STRING_ARRAY, ro).value or []
+        realtime = probe.declare_parameter("realtime", False, ro).value
+        extra = probe.declare_parameter("extra_subscribers", 0, ro).value
+        factory = importlib.import_module(probe.declare_parameter("component_factory", "dfig_plant.assembly",
+                                                                  ro).value)
+        probe.destroy_node()
+        scenario = load_scenario(path, overrides)
+        expected = expected_graph({ns: scenario for ns in scenario.turbines}, factory, without, extra)
+        t_end = to_ns(scenario.duration_s)
+        t_end -= t_end % scenario.rates.control_ns
+        node = Coordinator(expected, t_end, scenario.rates, realtime=realtime or scenario.realtime)
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while node.phase not in ("done", "failed"):
+            executor.spin_once(timeout_sec=0.1)
+            if node.phase == "ready":
+                node.start()
+        rc = 0 if node.phase == "done" else 1
+        print(f"coordinator: {node.phase} at {node.progress_ns * 1e-9:.3f} s sim, "
+              f"{node.sim_per_wall:.2f} sim-s/wall-s" + (f": {node.failure}" if node.failure else ""),
+              file=sys.stderr)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        rc = 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()
