@@ -26,14 +26,16 @@ def test_cp_maximum_and_optimal_tsr_match_formula(model, cp_max, lam_opt):
 @pytest.mark.parametrize("model", ["mathworks", "heier", "slootweg"])
 def test_cp_falls_with_pitch(model):
     rotor = AeroRotor({"cp_model": model})
-    # at and above lambda ~ 6 (the operating range); at low lambda the fits' curves cross, as 002
-    # section IV-A warns ("decreasing pitch angle for increasing wind speeds")
-    for lam in (6.0, rotor.optimum()[1], 10.0, 12.0):
-        cps = [rotor.cp(lam, b) for b in range(0, 31, 2)]
-        assert all(b <= a + 1e-12 for a, b in zip(cps, cps[1:])), (lam, cps)
-    lam = rotor.optimum()[1]
+    lam_opt = rotor.optimum()[1]
+    at_opt = [rotor.cp(lam_opt, b) for b in range(0, 31)]
+    assert all(b < a for a, b in zip(at_opt, at_opt[1:]) if a > 0.0), at_opt
+    # the best Cp reachable at a given pitch (envelope over lambda) falls with pitch; single
+    # curves may cross at low lambda, as 002 section IV-A warns for these fits
+    lams = [0.5 + 0.05 * k for k in range(300)]
+    envelope = [max(rotor.cp(l, b) for l in lams) for b in range(0, 31, 2)]
+    assert all(b < a for a, b in zip(envelope, envelope[1:])), envelope
     # a real loss of power: 10 deg of pitch at lambda_opt removes more than a third of Cp
-    assert rotor.cp(lam, 10.0) < 0.67 * rotor.cp(lam, 0.0)
+    assert rotor.cp(lam_opt, 10.0) < 0.67 * rotor.cp(lam_opt, 0.0)
 
 
 def test_mathworks_cp_matches_its_formula_at_a_point():

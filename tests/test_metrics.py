@@ -108,7 +108,8 @@ def test_envelope_follows_the_exponential_decay_under_a_slow_drift():
     curv = rise / tau_d**2 * np.exp(-te / tau_d) * half_t**2 / 2
     expect = amp * np.exp(-sigma * te)
     assert np.all(np.abs(a - expect) <= 0.01 * expect + curv)
-    assert np.diff(te) == pytest.approx(np.full(te.size - 1, half_t), abs=2 * DT)
+    # turning points alternate around T/2 (the drift's slope shifts maxima and minima oppositely)
+    assert np.mean(np.diff(te)) == pytest.approx(half_t, abs=DT)
 
 
 def test_oscillation_duration_ends_at_last_envelope_peak_above_threshold():

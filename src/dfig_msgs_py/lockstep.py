@@ -438,3 +438,21 @@ def main_for(node_cls: type, role: str | None = None) -> Callable[[Sequence[str]
 
 
 __all__ = ["DEFAULT_FACTORY", "LockstepError", "LockstepNode", "descriptor_for", "main_for", "run_node"]
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """``python -m dfig_msgs_py.lockstep ROLE --ros-args ...``: the generic node of any role."""
+    from rclpy.utilities import remove_ros_args
+
+    argv = list(sys.argv[1:] if args is None else args)
+    plain = remove_ros_args(["lockstep"] + argv)[1:]
+    if len(plain) != 1:
+        print("usage: python -m dfig_msgs_py.lockstep ROLE --ros-args -r __ns:=/wt1 -p scenario:=FILE",
+              file=sys.stderr)
+        sys.exit(2)
+    role = plain[0]
+    sys.exit(run_node(lambda: LockstepNode(role), ["lockstep"] + argv))
+
+
+if __name__ == "__main__":
+    main()

@@ -9,7 +9,6 @@ exactly the state the in-process runner starts from.
 from __future__ import annotations
 
 import importlib
-from functools import lru_cache
 from typing import Any
 
 from .core.component import Component
@@ -55,8 +54,6 @@ def check_names(scenario: Scenario, role_sections: dict[str, dict[str, Any]] | N
     """Refuse parameter names that no component declares (typos), naming the closest known one."""
     import difflib
 
-    from .scenario import read_param_file, parse_override
-
     declared = {role: {p.name for p in declarations(role)} for role in ROLES}
     union = set().union(*declared.values()) | set(GLOBAL_KEYS)
     glob = set(scenario.global_params)
@@ -78,15 +75,6 @@ def construct(scenario: Scenario, roles: tuple[str, ...] | None = None) -> dict[
     """Construct (validate parameters of) the components, not yet initialised."""
     roles = roles_for(scenario.model) if roles is None else roles
     return {role: component_class(role)(scenario.role_params(role), scenario.rates) for role in roles}
-
-
-@lru_cache(maxsize=8)
-def _operating_point_cached(path: str, overrides: tuple[str, ...], model: str, duration: float):
-    from .initial import operating_point
-    from .scenario import load_scenario
-
-    scenario = load_scenario(path, overrides, model=model, duration=duration)
-    return operating_point(construct(scenario, roles_for(scenario.model)), scenario)
 
 
 def operating_point(scenario: Scenario) -> dict[str, tuple]:

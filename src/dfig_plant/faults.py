@@ -140,8 +140,8 @@ class _FaultBase:
                                else _FAR if self.clear_ns is None else self.clear_ns)
 
     def _times(self) -> str:
-        s = f"at={_fmt_s(self.start_ns)}"
-        return s if self.clear_ns is None else s + f" duration={_fmt_s(self.clear_ns - self.start_ns)}"
+        s = f"at={fmt_s(self.start_ns)}"
+        return s if self.clear_ns is None else s + f" duration={fmt_s(self.clear_ns - self.start_ns)}"
 
     def quantised(self, period_ns: int) -> "Fault":
         """Start rounded to the nearest period (ties up), duration separately to whole periods."""
@@ -150,9 +150,9 @@ class _FaultBase:
             return replace(self, start_ns=start)
         n = quantise(self.clear_ns - self.start_ns, period_ns) // period_ns
         if n < 1:
-            raise ScenarioError(f"{self.kind}: duration {_fmt_s(self.clear_ns - self.start_ns)} s is shorter than "
-                                f"half a control period ({_fmt_s(period_ns)} s); allowed: >= "
-                                f"{_fmt_s((period_ns + 1) // 2)} s")
+            raise ScenarioError(f"{self.kind}: duration {fmt_s(self.clear_ns - self.start_ns)} s is shorter than "
+                                f"half a control period ({fmt_s(period_ns)} s); allowed: >= "
+                                f"{fmt_s((period_ns + 1) // 2)} s")
         return replace(self, start_ns=start, clear_ns=start + n * period_ns)
 
 
@@ -265,7 +265,8 @@ def quantise(t_ns: int, period_ns: int) -> int:
     return (int(t_ns) + period_ns // 2) // period_ns * period_ns
 
 
-def _fmt_s(t_ns: int) -> str:
+def fmt_s(t_ns: int) -> str:
+    """Sim time in seconds, compact (``10``, ``0.625``, ``5.0002``)."""
     return f"{t_ns * 1e-9:.9g}"
 
 
@@ -317,7 +318,7 @@ class FaultRequest:
             n = quantise(to_ns(dur), period_ns) // period_ns
             if n < 1:
                 raise ScenarioError(f"{self.kind}: duration = {dur:g} s is shorter than half a control period "
-                                    f"({_fmt_s(period_ns)} s); allowed: >= {_fmt_s((period_ns + 1) // 2)} s")
+                                    f"({fmt_s(period_ns)} s); allowed: >= {fmt_s((period_ns + 1) // 2)} s")
             clear = start + n * period_ns
         k = self.kind
         if k in ("balanced_dip", "single_phase_dip", "two_phase_dip"):
@@ -484,8 +485,8 @@ class ScheduledFault(NamedTuple):
 
     def describe(self) -> str:
         f = self.fault
-        end = "" if f.clear_ns is None else f" to {_fmt_s(f.clear_ns)} s"
-        return f"#{self.id} {f.spec()} (from {_fmt_s(f.start_ns)} s{end})"
+        end = "" if f.clear_ns is None else f" to {fmt_s(f.clear_ns)} s"
+        return f"#{self.id} {f.spec()} (from {fmt_s(f.start_ns)} s{end})"
 
     def as_dict(self, now_ns: int, period_ns: int) -> dict[str, Any]:
         f = self.fault
@@ -596,8 +597,8 @@ class GridFaultInjector:
         f = self.resolve(fault, now)
         earliest = now + T
         if f.start_ns < earliest:
-            raise ScenarioError(f"{f.kind}: starts at t = {_fmt_s(f.start_ns)} s, in the past: the simulation is at "
-                                f"t = {_fmt_s(now)} s; allowed: start >= {_fmt_s(earliest)} s (one control period "
+            raise ScenarioError(f"{f.kind}: starts at t = {fmt_s(f.start_ns)} s, in the past: the simulation is at "
+                                f"t = {fmt_s(now)} s; allowed: start >= {fmt_s(earliest)} s (one control period "
                                 "ahead), or use in=<s>")
         for sf in self._faults:
             if sf.fault == f:
@@ -612,8 +613,8 @@ class GridFaultInjector:
             if g.category == f.category:
                 glo, ghi = g.interval(T)
                 if lo < ghi and glo < hi:
-                    until = "permanently" if ghi >= _FAR else f"until {_fmt_s(ghi)} s"
-                    raise ScenarioError(f"{f.kind}: from {_fmt_s(lo)} s overlaps {sf.describe()} ({until}); "
+                    until = "permanently" if ghi >= _FAR else f"until {fmt_s(ghi)} s"
+                    raise ScenarioError(f"{f.kind}: from {fmt_s(lo)} s overlaps {sf.describe()} ({until}); "
                                         f"allowed: one {f.category} fault at a time - choose another time or clear it")
         sf = ScheduledFault(self._next_id, f, now)
         self._next_id += 1
@@ -720,4 +721,4 @@ class GridFaultInjector:
 
 __all__ = ["BalancedDip", "FAULT_PARAMS", "FIELDS", "FREQ_RANGE_PU", "Fault", "FaultRequest", "FrequencyStep",
            "GRID_PARAMS", "GridFaultInjector", "KINDS", "PARAMS", "PhaseJump", "ScheduledFault", "UnbalancedDip",
-           "parse_fault", "quantise", "sequence_components"]
+           "fmt_s", "parse_fault", "quantise", "sequence_components"]

@@ -39,6 +39,38 @@ def _root(f, lo: float, hi: float, what: str) -> float:
     return brentq(f, lo, hi, xtol=1e-12, rtol=1e-12, maxiter=200)
 
 
+def _curve(mode: str, data: dict):
+    """The steady MPT curve as a polyline walked by ``s`` in [0, 1]: (w, P) points from (w_min, 0)
+    up the speed-holding segment A-B, along the cubic (or table) B-C, up C-D to (w_max, P_max)."""
+    if mode == "mppt":
+        w_min, w_max, k, p_max = data["w_min"], data["w_max"], data["k_opt"], data["p_max"]
+        w_c = min(w_max, (p_max / k) ** (1.0 / 3.0))
+        ws = [w_min] + [w_min + (w_c - w_min) * i / 64.0 for i in range(65)] + [w_max]
+        ps = [0.0] + [k * w ** 3 for w in ws[1:-1]] + [p_max]
+    else:
+        ws = [data["w"][0]] + list(data["w"]) + [data["w"][-1]]
+        ps = [0.0] + [min(p, data["p_max"]) for p in data["P"]] + [data["p_max"]]
+    n = len(ws) - 1
+
+    def point(s: float) -> tuple[float, float]:
+        x = min(max(s, 0.0), 1.0) * n
+        i = min(int(x), n - 1)
+        f = x - i
+        return ws[i] + f * (ws[i + 1] - ws[i]), ps[i] + f * (ps[i + 1] - ps[i])
+
+    return point
+
+
+def _curve_power(mode: str, data: dict, w: float) -> float:
+    """Power the MPT curve asks for at speed ``w`` (in a speed-holding region: its nearer end)."""
+    if mode == "constant":
+        return float(data["P_ref"])
+    point = _curve(mode, data)
+    s = brentq(lambda s: point(s)[0] - w, 0.0, 1.0) if point(0.0)[0] < w < point(1.0)[0] else (
+        0.0 if w <= point(0.0)[0] else 1.0)
+    return point(s)[1]
+
+
 def operating_point(components: Mapping[str, Component], scenario) -> dict[str, tuple]:
     """Solve the equilibrium and return the op mapping (port -> sample) for ``initialise``."""
     wind = components["wind_source"]
@@ -57,38 +89,34 @@ def operating_point(components: Mapping[str, Component], scenario) -> dict[str, 
     def surplus(w: float, p: float, beta: float = beta0) -> float:
         return dt.steady_mech(v0, w, beta).T_shaft - t_e(w, p)
 
-    mode, data = rsc.steady_power_mode()
+    mode, data = rsc.steady_power_mode(v0)
     w_given = scenario.initial_speed
     if w_given is None and mode == "speed":
         w_given = data["w_ref"]
     beta = beta0
     if w_given is not None:
         w = float(w_given)
-        p = _root(lambda p: surplus(w, p), -0.2, 1.3, f"power at the given speed {w} pu")
+        p_given = getattr(scenario, "initial_power", None)
+        if p_given is not None:
+            p = float(p_given)
+        elif getattr(dt, "mech_from_op", False):
+            # the drivetrain takes its constant torque from this point: sit on the MPT curve
+            p = _curve_power(mode, data, w)
+        else:
+            p = _root(lambda p: surplus(w, p), -0.2, 1.3, f"power at the given speed {w} pu")
     elif mode == "constant":
         p = float(data["P_ref"])
         w = _root(lambda w: surplus(w, p), data.get("w_lo", 0.5), data.get("w_hi", 1.35),
                   f"speed for the constant power {p} pu")
-    elif mode == "mppt":
-        w_min, w_max, k, p_max = data["w_min"], data["w_max"], data["k_opt"], data["p_max"]
-        w_c = min(w_max, (p_max / k) ** (1.0 / 3.0))
-        p_b, p_c = k * w_min ** 3, k * w_c ** 3
-
-        def point(s: float) -> tuple[float, float]:
-            if s <= 1.0:
-                return w_min, s * p_b
-            if s <= 2.0:
-                w = w_min + (s - 1.0) * (w_c - w_min)
-                return w, k * w ** 3
-            return w_max if w_c >= w_max else w_c, p_c + (s - 2.0) * (p_max - p_c)
-
-        if surplus(*point(3.0)) > 0.0:  # above rated: pitch to hold (w_max, P_max)
-            w, p = point(3.0)
+    elif mode in ("mppt", "table"):
+        point = _curve(mode, data)
+        if surplus(*point(1.0)) > 0.0:  # above rated: pitch to hold the end of the curve (w_max, P_max)
+            w, p = point(1.0)
             if not pitch.enabled:
                 raise ScenarioError(f"wind {v0} m/s gives more than P_max at w_max and pitch control is off")
             beta = _root(lambda b: surplus(w, p, b), beta0, pitch.beta_max, "pitch angle above rated wind")
         else:
-            s = _root(lambda s: surplus(*point(s)), 0.0, 3.0, f"MPPT point at {v0} m/s")
+            s = _root(lambda s: surplus(*point(s)), 0.0, 1.0, f"MPPT point at {v0} m/s")
             w, p = point(s)
     else:
         raise ScenarioError(f"rsc_controller power reference mode {mode!r} has no steady-state rule")

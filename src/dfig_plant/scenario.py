@@ -10,7 +10,8 @@ one layout, the one ``--params-file`` takes::
         duration: 20.0        # s
         turbines: 1           # namespaces wt1..wtN
         faults: ["balanced_dip at=10.0 residual=0.2 duration=0.625"]
-        initial.speed: 1.2    # optional, pu: start at this speed (with the drivetrain's constant torque)
+        initial.speed: 1.2    # optional, pu: start at this speed (001: constant mechanical torque)
+        initial.power: 0.9    # optional, pu: and at this electrical power (else from the MPT curve)
     /**:                      # every node: ratings, machine data, model choice, rates
       ros__parameters:
         model: full
@@ -29,7 +30,7 @@ declarations by :mod:`dfig_plant.assembly`.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -57,7 +58,8 @@ DEFAULT_RATES = {
 
 SCENARIO_KEYS = {
     "name": str, "description": str, "turbine": str, "duration": float, "turbines": int, "faults": list,
-    "realtime": bool, "initial.speed": float, "initial.wind": float,
+    "realtime": bool, "initial.speed": float, "initial.power": float,
+    "initial.wind": float,
 }
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
@@ -84,6 +86,7 @@ class Scenario:
     realtime: bool = False
     initial_speed: float | None = None
     initial_wind: float | None = None
+    initial_power: float | None = None
     overrides: tuple[str, ...] = field(default=())
 
     def role_params(self, role: str) -> dict[str, Any]:
@@ -224,7 +227,8 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), model: str | 
         name=str(scen.get("name", path.stem)), path=str(path), duration_s=duration_s, model=model_name,
         rates=rates, params=params, global_params=dict(glob), faults=tuple(faults),
         turbines=tuple(f"wt{i + 1}" for i in range(n)), realtime=bool(scen.get("realtime", False)),
-        initial_speed=scen.get("initial.speed"), initial_wind=scen.get("initial.wind"), overrides=overrides)
+        initial_speed=scen.get("initial.speed"), initial_wind=scen.get("initial.wind"),
+        initial_power=scen.get("initial.power"), overrides=overrides)
 
 
 def scenario_from_dict(data: Mapping[str, Mapping[str, Any]], tmp_dir: str | Path, name: str = "inline",
@@ -236,4 +240,4 @@ def scenario_from_dict(data: Mapping[str, Mapping[str, Any]], tmp_dir: str | Pat
 
 
 __all__ = ["DEFAULT_RATES", "GLOBAL", "MODELS", "ROLES", "Scenario", "load_scenario", "parse_override",
-           "read_param_file", "replace", "scenario_from_dict"]
+           "read_param_file", "scenario_from_dict"]

@@ -24,7 +24,7 @@ from dfig_msgs_py import services
 from dfig_msgs_py.lockstep import LockstepNode, main_for
 
 from ..core.errors import ScenarioError
-from ..faults import _fmt_s
+from ..faults import fmt_s
 
 ROLE = "grid_fault_injector"
 
@@ -53,18 +53,18 @@ class GridFaultInjectorNode(LockstepNode):
             self.get_logger().warning(f"fault refused: {exc}", throttle_duration_sec=1.0)
             return False, f"refused: {exc}"
         if sf.duplicate:
-            return True, f"already scheduled: {sf.describe()}; injector sim time {_fmt_s(now)} s"
+            return True, f"already scheduled: {sf.describe()}; injector sim time {fmt_s(now)} s"
         self.accepted += 1
-        self.get_logger().info(f"fault scheduled: {sf.describe()} at sim time {_fmt_s(now)} s")
-        return True, f"scheduled {sf.describe()}; injector sim time {_fmt_s(now)} s"
+        self.get_logger().info(f"fault scheduled: {sf.describe()} at sim time {fmt_s(now)} s")
+        return True, f"scheduled {sf.describe()}; injector sim time {fmt_s(now)} s"
 
     def clear_faults(self) -> tuple[bool, str]:
         now = self.t_ns
         affected = self.component.clear(now)
         what = "; ".join(sf.describe() for sf in affected) or "nothing pending or active"
         if affected:
-            self.get_logger().info(f"faults cleared at sim time {_fmt_s(now)} s: {what}")
-        return True, f"cleared {len(affected)} fault(s) from {_fmt_s(now + self.component.period_ns)} s: {what}"
+            self.get_logger().info(f"faults cleared at sim time {fmt_s(now)} s: {what}")
+        return True, f"cleared {len(affected)} fault(s) from {fmt_s(now + self.component.period_ns)} s: {what}"
 
     def list_faults(self) -> str:
         return self.component.list_json(self.t_ns)
