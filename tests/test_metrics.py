@@ -41,10 +41,19 @@ def test_dominant_frequency_interpolates_far_below_the_bin_width_on_a_short_reco
     assert o.resolution_hz == pytest.approx(0.5, rel=1e-3)
 
 
-def test_dominant_frequency_amplitude_of_steady_sine_is_corrected_for_the_hann_window():
+@pytest.mark.parametrize("taper", ["tukey", "hann"])
+def test_dominant_frequency_amplitude_of_steady_sine_is_corrected_for_the_taper(taper):
     t = np.arange(0.0, 5.0, DT)
-    o = M.dominant_frequency(t, 0.3 * np.sin(W * t))
-    assert o.amplitude == pytest.approx(0.3, rel=0.01)  # without the 1/2 coherent-gain correction: 0.15
+    o = M.dominant_frequency(t, 0.3 * np.sin(W * t), taper=taper)
+    assert o.amplitude == pytest.approx(0.3, rel=0.02)  # uncorrected: 0.26 (Tukey), 0.15 (Hann)
+
+
+def test_dominant_frequency_finds_a_strongly_damped_mode_that_dies_early_in_the_window():
+    t = np.arange(0.0, 6.0, DT)
+    y = damped(t, sigma=2.0)  # zeta 0.19: gone after 1.5 s of a 6 s window (a fault clearing at t0)
+    assert M.dominant_frequency(t, y, f_min=0.2).freq_hz == pytest.approx(F_SHAFT, rel=0.01)
+    # a Hann taper weights the first 1.5 s by < 0.15 and misses it: the reason Tukey is the default
+    assert M.dominant_frequency(t, y, f_min=0.2, taper="hann").freq_hz < 0.5 * F_SHAFT
 
 
 def test_dominant_frequency_searches_only_the_requested_band():

@@ -99,10 +99,15 @@ def test_reference_moves_smoothly_through_a_region_boundary_without_chatter(P_lo
     ref.initialise(w0, 0.0, P_lo)
     t, w, P = one_mass(ref, P_aero, w0, T + 60.0)
     dP = np.diff(P)
-    # no chatter: P* rises monotonically with the slowly rising wind power, in small steps
-    assert dP.min() > -1e-9
+    ramp = t[1:] < T
+    # no chatter: while the wind power rises, P* and w rise monotonically, in small steps
+    assert dP[ramp].min() > -1e-9
+    assert np.all(np.diff(w)[ramp] > -1e-9)
     assert np.abs(dP).max() < 10.0 * (P_hi - P_lo) / (T / 1e-3)
-    assert np.all(np.diff(w) > -1e-9)
+    # after the ramp at most the damped swings of the 0.1 Hz speed loop (zeta 0.79), never a limit cycle
+    s = np.sign(dP[np.abs(dP) > 1e-12])
+    assert np.count_nonzero(s[1:] != s[:-1]) <= 4
+    assert P.max() - P_hi < 0.01 * (P_hi - P_lo)
     # and settles on the new equilibrium once the wind power stops rising
     assert P[-1] == pytest.approx(P_hi, abs=1e-3)
 

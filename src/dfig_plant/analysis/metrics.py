@@ -4,7 +4,7 @@
 * :func:`extrema`, :func:`peak` - min/max and the largest excursion from a reference, with their
   times (001 section IV: peak power 1.1 pu, peak speed 1.219 pu at fault clearing);
 * :func:`settling_time` - when the signal enters a band around its final value for good;
-* :func:`dominant_frequency` - FFT peak (linear detrend, Hann window, zero padding, parabolic
+* :func:`dominant_frequency` - FFT peak (linear detrend, Tukey taper, zero padding, parabolic
   interpolation on the log magnitude) for speed, torsional torque or power oscillations (002
   section III-C: shaft mode 1.44-4.55 Hz; reference_data.md: 1.63 Hz for the 001 shaft);
 * :func:`envelope`, :func:`damping_ratio`, :func:`oscillation_duration` - the decaying
@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 from scipy.signal import find_peaks
+from scipy.signal.windows import tukey
 
 
 class Extrema(NamedTuple):
@@ -243,15 +244,21 @@ def settling_time(t, y, t_event: float | None = None, band: float = 0.02, band_a
 # --- oscillations ------------------------------------------------------------------------------
 
 def dominant_frequency(t, y, t0: float | None = None, t1: float | None = None, f_min: float = 0.0,
-                       f_max: float | None = None, detrend: str | None = "linear", pad: int = 8) -> Oscillation:
+                       f_max: float | None = None, detrend: str | None = "linear", pad: int = 8,
+                       taper: str = "tukey") -> Oscillation:
     """Frequency of the largest spectral peak of ``y`` in ``[f_min, f_max]`` Hz.
 
     The window's samples are put on a uniform grid, detrended (``"linear"``, ``"constant"`` or
-    None), multiplied by a Hann window and zero-padded to ``pad`` times their length; the peak bin
-    is refined by a parabola through the log magnitudes of it and its neighbours (for a Hann
-    window this leaves a bias far below 1 % of a bin). DC is never chosen. ``amplitude`` is that
-    of a steady sine giving the same peak (Hann coherent gain 1/2 corrected); for a decaying
-    oscillation it is the window-average amplitude.
+    None), tapered and zero-padded to ``pad`` times their length; the peak bin is refined by a
+    parabola through the log magnitudes of it and its neighbours. DC is never chosen.
+
+    ``taper``: ``"tukey"`` (default; cosine tapers over 12.5 % at each end) or ``"hann"``. A Hann
+    taper is best for an oscillation that fills the window (bias < 0.01 %), but it hides one that
+    decays within the first quarter of the window, as after a fault clears (a 1.63 Hz mode with
+    zeta 0.19 in a 6 s window comes out at 0.12 Hz); the Tukey taper keeps such a transient
+    (0.6 % bias there) and stays within 0.1 % on a steady sine of three periods or more.
+    ``amplitude`` is that of a steady sine giving the same peak (coherent gain corrected); for a
+    decaying oscillation it is a window-average amplitude.
     """
     t, y = _window(t, y, t0, t1, min_samples=8)
     t, y = resample_uniform(t, y)
@@ -266,7 +273,12 @@ def dominant_frequency(t, y, t0: float | None = None, t1: float | None = None, f
         y = y - y.mean()
     elif detrend is not None:
         raise ValueError(f"detrend = {detrend!r}; allowed: 'linear', 'constant', None")
-    w = np.hanning(n)
+    if taper == "tukey":
+        w = tukey(n, 0.25)
+    elif taper == "hann":
+        w = np.hanning(n)
+    else:
+        raise ValueError(f"taper = {taper!r}; allowed: 'tukey', 'hann'")
     nfft = 1 << int(math.ceil(math.log2(max(pad, 1) * n)))
     mag = np.abs(np.fft.rfft(y * w, nfft))
     f = np.fft.rfftfreq(nfft, dt)
