@@ -255,3 +255,19 @@ def test_resample_uniform_keeps_uniform_input_and_interpolates_irregular():
     ti = np.array([0.0, 0.1, 0.15, 0.3])
     tu, yu = M.resample_uniform(ti, 3 * ti, dt=0.05)
     assert np.allclose(tu, [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3]) and np.allclose(yu, 3 * tu)
+
+
+def test_find_peaks_matches_scipy_with_a_minimum_distance():
+    signal = pytest.importorskip("scipy.signal")
+    rng = np.random.default_rng(7)
+    y = np.sin(np.linspace(0, 40, 4000)) + 0.3 * rng.standard_normal(4000)
+    y[100:104] = 5.0  # a flat top: its middle sample counts
+    for distance in (1, 5, 60):
+        assert np.array_equal(M.find_peaks(y, distance), signal.find_peaks(y, distance=distance)[0])
+
+
+def test_moving_average_is_centred_and_keeps_a_linear_ramp():
+    y = np.arange(20.0)
+    out = M.moving_average(y, 5)
+    assert np.allclose(out[2:-2], y[2:-2])  # no lag on a ramp: centred
+    assert out[0] == pytest.approx((0 + 0 + 0 + 1 + 2) / 5)  # ends padded with the end value

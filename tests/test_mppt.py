@@ -100,9 +100,10 @@ def test_reference_moves_smoothly_through_a_region_boundary_without_chatter(P_lo
     t, w, P = one_mass(ref, P_aero, w0, T + 60.0)
     dP = np.diff(P)
     ramp = t[1:] < T
-    # no chatter: while the wind power rises, P* and w rise monotonically, in small steps
+    # no chatter: while the wind power rises, P* rises monotonically, in small steps, and the speed
+    # stays in the window (ramp error of the PI speed loop: rate / ki = 0.0028 / 4 = 7e-4 pu)
     assert dP[ramp].min() > -1e-9
-    assert np.all(np.diff(w)[ramp] > -1e-9)
+    assert p["mppt_w_min"] - 2e-3 < w.min() and w.max() < p["mppt_w_max"] + 2e-3
     assert np.abs(dP).max() < 10.0 * (P_hi - P_lo) / (T / 1e-3)
     # after the ramp at most the damped swings of the 0.1 Hz speed loop (zeta 0.79), never a limit cycle
     s = np.sign(dP[np.abs(dP) > 1e-12])

@@ -15,9 +15,14 @@ delay of a digital controller: one computation sample and the zero-order hold; p
 ``R / L`` (a few rad/s), as in the MathWorks DFIG example gains (RSC 0.6 / 8, GSC 0.83 / 5).
 
 Voltage limit: ``|v*| <= v_max`` (modulation limit ``m_max v_dc k``) applied to the *vector*,
-keeping its direction; when limited, each PI's integrator is set so that ``kp e + x`` equals the
-limited output (back-calculation with unit gain, :class:`dfig_control.pi.PI` with
-``lo = hi = u_sat``): no wind-up, so the current returns from a long saturation without overshoot.
+keeping its direction. Anti-windup by conditional integration: while limited, an axis' integrator
+is held whenever its error drives the unlimited output further beyond the limited one. The
+integrator keeps the value it had before the saturation, so the current returns from a long
+saturation without overshoot, and the output stays at the limit until ``kp e + x`` re-enters the
+circle (full voltage until the error is small). The back-calculation clamp of
+:class:`dfig_control.pi.PI` (``kp e + x`` pinned to the limit) would, with the IMC gains' tiny
+``ki / kp = R w_b / L``, leave saturation after the first sample of progress and then creep towards
+the reference with the integral time ``kp / ki`` (66 ms for the rotor).
 """
 
 from __future__ import annotations
@@ -73,12 +78,19 @@ class DqCurrentLoop:
         vq = ff_q + s * (pq.kp * e_q + pq.x)
         mag = math.sqrt(vd * vd + vq * vq)
         if mag > v_max:
+            ud_un, uq_un = pd.kp * e_d + pd.x, pq.kp * e_q + pq.x
             k = v_max / mag
             vd *= k
             vq *= k
             ud, uq = s * (vd - ff_d), s * (vq - ff_q)
-            pd.update(e_d, ud, ud)
-            pq.update(e_q, uq, uq)
+            # conditional integration: hold an axis' integrator while its error pushes further into the limit
+            xd, xq = pd.x, pq.x
+            pd.update(e_d)
+            pq.update(e_q)
+            if (ud_un - ud) * e_d > 0.0:
+                pd.x = xd
+            if (uq_un - uq) * e_q > 0.0:
+                pq.x = xq
             self.limited = True
         else:
             pd.update(e_d)

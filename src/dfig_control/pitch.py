@@ -15,9 +15,10 @@ Anti-windup: both PIs are :class:`dfig_control.pi.PI` with its integrator clampi
 limit (``x <= hi - kp e``: no wind-up at beta_max), while at the lower limit the integrator itself is
 held at the limit (``x >= lo``) and the output clipped. PI's two-sided clamp would, during a long
 stay below the speed limit (e_w ~ -0.5 pu in maximum power tracking), park the integrator at
-``beta_min + kp |e_w|`` (80 deg) and the pitch would rise long before the speed reaches w_ref. Servo (002: time constant 0.5 s, rate
-limit), discretised exactly for the held reference over one period Ts, then rate- and
-angle-limited::
+``beta_min + kp |e_w|`` (80 deg) and the pitch would rise long before the speed reaches w_ref.
+
+Servo (002: time constant 0.5 s, rate limit), discretised exactly for the held reference over one
+period Ts, then rate- and angle-limited::
 
     beta_{k+1} = clip(beta_k + clip((beta_ref - beta_k)(1 - exp(-Ts/T_servo)), +-rate_max Ts),
                       beta_min, beta_max)
@@ -79,6 +80,7 @@ class PitchController:
                 f"pitch_controller.beta_max = {p.beta_max} deg <= beta_min = {p.beta_min} deg; "
                 "allowed: beta_max > beta_min")
         self.params = p
+        self.enabled, self.beta_min, self.beta_max = p.enabled, p.beta_min, p.beta_max
         self.period_ns = int(rates.slow_ns)
         self.Ts = self.period_ns * 1e-9
         self.P_rated_pu = p.P_rated / p.S_rated
@@ -97,6 +99,15 @@ class PitchController:
     def errors(self, mech: tuple, torque: tuple) -> tuple[float, float]:
         """(speed error [pu], power error [pu of P_rated]) from the input samples."""
         return mech.w_g - self.params.w_ref, (torque.P - self.P_rated_pu) / self.P_rated_pu
+
+    # --- operating-point solver hooks (dfig_plant.initial) ------------------------------------------
+    def steady_beta(self) -> float:
+        """Pitch below rated wind (maximum power tracking), or the fixed pitch when disabled: beta_min."""
+        return self.params.beta_min
+
+    def steady_output(self, beta: float) -> tuple:
+        """The pitch port sample at equilibrium: beta = beta_ref = ``beta``."""
+        return self._pitch_type(float(beta), float(beta))
 
     def initialise(self, op: Mapping[str, tuple]) -> None:
         """beta = beta_ref = op['pitch'].beta; integrators set so that this output holds at op."""
@@ -133,7 +144,7 @@ class PitchController:
         lo, hi = p.beta_min - u_c, p.beta_max - u_c
         u_w = max(speed.update(e_w, lo=-math.inf, hi=hi), lo)
         speed.x = min(max(speed.x, lo), hi)
-        self.beta_ref = u_w + u_c
+        self.beta_ref = self._clip(u_w + u_c)
         d = (self.beta_ref - self.beta) * self.a_servo
         d = self.d_max if d > self.d_max else -self.d_max if d < -self.d_max else d
         self.beta = self._clip(self.beta + d)

@@ -18,7 +18,10 @@ Per control sample (measurements sampled at ``t_k``, command output from ``t_{k+
    ``|i_r*| <= i_r_max`` with priority to i_a (normal) or to i_m (LVRT, :mod:`dfig_control.lvrt`:
    ``i_m = |v| / (w L_m) + (L_s / L_m) i_q,inj``, Q loop held).
    Tuning: ``ki = w_o / G``, ``kp = ki / a`` (the zero cancels the current loop's pole ``a``), so the
-   outer loop is ``w_o / s``: first order, ``w_o = 2 pi rsc_power_bw_hz``.
+   outer loop is ``w_o / s``: first order, ``w_o = 2 pi rsc_power_bw_hz`` (10 Hz: time constant
+   16 ms; kept well below the stator-flux natural mode, which the fifth-order machine shows as a
+   lightly damped 50 Hz oscillation of P and Q_s, time constant ``L_s / (w_b R_s)`` ~ 0.4 s, after
+   every fast change of the rotor current: 002 section III-C).
 3. Rotor current PIs (:class:`dfig_control.current_loop.DqCurrentLoop`, plant ``sigma L_r``,
    ``R_r``) plus the cross-coupling compensation of 001 eq. 11 without its ``R_r i_r`` term (the PI
    zero cancels ``R_r``)::
@@ -65,8 +68,9 @@ RSC_OWN: tuple[Param, ...] = (
           low=-1.0, high=1.0, source="002 section II: unity power factor; 000: Q_s* = 0"),
     Param("rsc_current_bw_hz", 250.0, "Hz", "rotor current loop bandwidth", low=1.0, high=5000.0,
           source="chosen: f_s / 20 at 5 kHz (phase margin 63 deg with the 1.5-sample delay)"),
-    Param("rsc_power_bw_hz", 25.0, "Hz", "bandwidth of the P and Q_s loops", low=0.1, high=1000.0,
-          source="chosen: 10x slower than the current loop"),
+    Param("rsc_power_bw_hz", 10.0, "Hz", "bandwidth of the P and Q_s loops", low=0.1, high=1000.0,
+          source="chosen: 25x slower than the current loop and 5x below the stator-flux natural mode (50 Hz in "
+                 "the synchronous frame), which faster P/Q loops amplify into rotor-current swings after dips"),
     Param("rsc_decoupling", True, "-", "cross-coupling compensation of 001 eq. 11 on/off",
           source="001 eq. 11"),
 )

@@ -70,7 +70,7 @@ MECH = _port(
     ("w_g", "pu", "generator rotor speed (1 pu = synchronous speed)"),
     ("w_t", "pu", "turbine rotor speed referred to the generator side"),
     ("T_aero", "pu", "aerodynamic torque on the turbine rotor, generator side"),
-    ("T_shaft", "pu", "torsional (shaft) torque; equals T_aero in the one-mass model"),
+    ("T_shaft", "pu", "torsional (shaft) torque; T_aero - friction * w in the one-mass model"),
     ("twist", "rad el", "shaft twist angle, electrical radians (0 in the one-mass model)"),
     ("Cp", "-", "power coefficient"),
     ("tsr", "-", "tip-speed ratio lambda"),

@@ -2,8 +2,8 @@
 
 Two-mass shaft (001 eq. 1; 000 eq. 2 in per unit)::
 
-    2 H_t dw_t/dt = T_aero - K_s th - D_s (w_t - w_g) - D_t w_t
-    2 H_g dw_g/dt = K_s th + D_s (w_t - w_g) - T_e - friction w_g
+    2 H_t dw_t/dt = T_aero - friction w_t - K_s th - D_s (w_t - w_g)
+    2 H_g dw_g/dt = K_s th + D_s (w_t - w_g) - T_e
     dth/dt        = w_b (w_t - w_g)
 
 with the twist ``th`` in electrical radians (``w_b = 2 pi f_nominal``) and ``K_s`` in pu torque per
@@ -13,12 +13,21 @@ electrical radian. Torsional mode (reference_data.md; 002 eq. 3)::
 
 One-mass (lumped) shaft (000 eq. 3, 001 eq. 2)::
 
-    2 (H_t + H_g) dw/dt = T_aero - T_e - (friction + D_t) w,   w_t = w_g = w, th = 0
+    2 (H_t + H_g) dw/dt = T_aero - friction w - T_e,   w_t = w_g = w, th = 0
+
+Friction: 001 eq. 1 has self-damping on both masses (D_w w_w, D_g w_g). Both are lumped here into
+one ``friction`` term on the turbine mass (the speeds are equal in steady state, so the steady
+torques are unchanged; the torsional mode is damped by D_s >> friction anyway). The steady shaft
+torque then equals the electrical torque: ``T_shaft = K_s th = T_aero - friction w = T_e``, which
+is what the operating-point solver balances (:mod:`dfig_plant.initial`). In the one-mass model the
+port's ``T_shaft`` is that same torque delivered to the generator, ``T_aero - friction w``.
 
 ``torque_mode``: ``aero`` (T_aero from the wind and pitch ports through
 :class:`~dfig_plant.aerodynamics.AeroRotor`), ``constant_torque`` (T_aero = ``T_m``: 001's cases) or
 ``constant_power`` (T_aero = ``P_m / w_t``: 002 section III-A "constant wind power"). With
-``mech_from_op`` the constant torque / power is taken from the operating point at ``initialise``.
+``mech_from_op`` the constant torque / power is set at ``initialise`` so that the operating point is
+an equilibrium: ``T_m = op['torque'].T_e + friction w`` (``op['mech'].T_aero`` if op has no torque
+sample), ``P_m = T_m w_t``, and the two-mass twist is set to ``T_e / K_s``.
 
 Integration: classic RK4 over the mech period with the inputs (wind, pitch, T_e) held, in
 ``n`` equal sub-steps chosen so that ``omega_max h <= 0.05`` (``omega_max`` = torsional mode plus the
@@ -56,17 +65,17 @@ DRIVETRAIN_PARAMS: tuple[Param, ...] = (
                  "001 Table I 0.3; 002 2.1 / 0.3"),
     Param("D_s", 1.5, "pu", "shaft mutual damping (pu torque per pu speed difference)", low=0.0, high=100.0,
           source="MathWorks DFIG example: 1.5 pu"),
-    Param("D_t", 0.0, "pu", "turbine self-damping D_w (pu torque per pu speed)", low=0.0, high=10.0,
-          source="001 eq. 1 D_w; chosen 0"),
-    Param("friction", 0.01, "pu", "generator friction factor D_g (pu torque per pu speed)", low=0.0, high=1.0,
-          source="MathWorks DFIG example: friction factor 0.01 pu"),
+    Param("friction", 0.01, "pu", "friction / self-damping of both masses (001 eq. 1 D_w + D_g), pu torque per "
+          "pu speed, lumped on the turbine mass", low=0.0, high=1.0,
+          source="MathWorks DFIG example: generator friction factor 0.01 pu"),
     Param("torque_mode", "aero", "-", "source of the driving torque", choices=TORQUE_MODES,
           source="002 section III-A: constant wind speed / power / torque"),
     Param("T_m", 0.75, "pu", "mechanical torque for torque_mode = constant_torque", low=-5.0, high=5.0,
           source="chosen: rated power 0.9 pu at 1.2 pu speed"),
     Param("P_m", 0.9, "pu", "mechanical power for torque_mode = constant_power", low=-5.0, high=5.0,
           source="chosen: P_rated / S_rated = 0.9 pu"),
-    Param("mech_from_op", False, "-", "take T_m / P_m from the operating point at initialise", source="-"),
+    Param("mech_from_op", False, "-", "set T_m / P_m at initialise so that the operating point is an equilibrium",
+          source="002 section III-A: torque / power frozen at the pre-disturbance value"),
     Param("w_diverged", 3.0, "pu", "|speed| above which the simulation is declared diverged", low=1.0, high=10.0,
           source="chosen: far beyond any overspeed trip (~1.3 pu)"),
 )
@@ -93,11 +102,12 @@ class Drivetrain:
         self.two_mass = p.shaft == "two_mass"
         self.w_b = self.rotor.bases.w
         self.mode = p.torque_mode
+        self.mech_from_op = p.mech_from_op
         self.T_m, self.P_m = p.T_m, p.P_m
         h = self.period_ns * 1e-9
         inv_h = 1.0 / (2.0 * p.H_t) + 1.0 / (2.0 * p.H_g)
         omega = (math.sqrt(p.K_s * self.w_b * inv_h) + p.D_s * inv_h) if self.two_mass else 0.0
-        omega += (p.D_t + p.friction) / (2.0 * (p.H_t + p.H_g))
+        omega += p.friction / (2.0 * min(p.H_t, p.H_g))
         self.n_sub = max(1, math.ceil(omega * h / _OMEGA_H))
         self.h = h / self.n_sub
         self._mech_type = PORTS["mech"].type
@@ -130,19 +140,17 @@ class Drivetrain:
         return self._drive(w_g, v, beta)
 
     def equilibrium_T_e(self, v: float, w_g: float, beta: float) -> float:
-        """Electrical torque [pu] that holds speed ``w_g``: T_aero - (D_t + friction) w_g."""
-        p = self.params
-        return self._drive(w_g, v, beta) - (p.D_t + p.friction) * w_g
+        """Electrical torque [pu] that holds speed ``w_g``: T_aero - friction w_g (= steady T_shaft)."""
+        return self._drive(w_g, v, beta) - self.params.friction * w_g
 
     def steady_mech(self, v: float, w_g: float, beta: float) -> tuple:
-        """The mech port sample at equilibrium (w_t = w_g, derivatives 0) for the operating-point solver."""
+        """The mech port sample at equilibrium for the operating-point solver: w_t = w_g,
+        T_shaft = T_aero - friction w_g (= the T_e that holds the speed), twist = T_shaft / K_s
+        (0 for one mass)."""
         p = self.params
         T = self._drive(w_g, v, beta)
-        if self.two_mass:
-            T_shaft = T - p.D_t * w_g
-            twist = T_shaft / p.K_s
-        else:
-            T_shaft, twist = T, 0.0
+        T_shaft = T - p.friction * w_g
+        twist = T_shaft / p.K_s if self.two_mass else 0.0
         return self._sample(w_g, w_g, twist, T, T_shaft, v, beta)
 
     def _sample(self, w_g: float, w_t: float, th: float, T: float, T_shaft: float, v: float, beta: float) -> tuple:
@@ -174,9 +182,12 @@ class Drivetrain:
             raise KeyError("drivetrain.initialise: torque_mode 'aero' needs 'wind' and 'pitch' in the operating point")
         self.v = float(op["wind"].v_wind) if "wind" in op else 0.0
         self.beta = float(op["pitch"].beta) if "pitch" in op else 0.0
-        if self.params.mech_from_op:
-            self.T_m = float(m.T_aero)
-            self.P_m = float(m.T_aero) * self.w_t
+        if self.mech_from_op and self.mode != "aero":
+            self.T_m = (float(op["torque"].T_e) + self.params.friction * self.w_g if "torque" in op
+                        else float(m.T_aero))
+            self.P_m = self.T_m * self.w_t
+            if self.two_mass and "torque" in op:      # and the shaft wound to carry exactly T_e
+                self.th = float(op["torque"].T_e) / self.params.K_s
         self.T_e = float(op["torque"].T_e) if "torque" in op else self.equilibrium_T_e(self.v, self.w_g, self.beta)
         d = self._deriv(self.w_t, self.w_g, self.th, self.v, self.beta, self.T_e)
         self.init_residual = max(abs(d[0]), abs(d[1]))
@@ -185,7 +196,7 @@ class Drivetrain:
         if port != "mech":
             raise KeyError(f"drivetrain has no output port {port!r}; it has: mech")
         T = self._drive(self.w_t, self.v, self.beta)
-        T_shaft = self.params.K_s * self.th if self.two_mass else T
+        T_shaft = self.params.K_s * self.th if self.two_mass else T - self.params.friction * self.w_g
         return self._sample(self.w_g, self.w_t, self.th, T, T_shaft, self.v, self.beta)
 
     def _deriv(self, w_t: float, w_g: float, th: float, v: float, beta: float, T_e: float) -> tuple:
@@ -193,10 +204,10 @@ class Drivetrain:
         T_a = self._drive(w_t, v, beta)
         if self.two_mass:
             T_sh = p.K_s * th + p.D_s * (w_t - w_g)
-            return ((T_a - T_sh - p.D_t * w_t) / (2.0 * p.H_t),
-                    (T_sh - T_e - p.friction * w_g) / (2.0 * p.H_g),
+            return ((T_a - p.friction * w_t - T_sh) / (2.0 * p.H_t),
+                    (T_sh - T_e) / (2.0 * p.H_g),
                     self.w_b * (w_t - w_g))
-        a = (T_a - T_e - (p.friction + p.D_t) * w_g) / (2.0 * (p.H_t + p.H_g))
+        a = (T_a - p.friction * w_g - T_e) / (2.0 * (p.H_t + p.H_g))
         return a, a, 0.0
 
     def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:

@@ -34,8 +34,8 @@ N_X = 13
 # parameter vector p
 (K_RS, K_RR, K_LS, K_LR, K_LM, K_D, K_LST, K_KR, K_RG, K_LG, K_RL, K_XL, K_KG, K_KRC, K_TAU, K_RCB,
  K_ITHR, K_VDCMAX, K_CHON, K_CHOFF, K_CHR, K_WB, K_ORDER, K_DCDYN, K_SWITCH, K_CBEN, K_CHEN, K_NHALF,
- K_PSI_MAX, K_IG_MAX, K_VDC_HI) = range(31)
-N_K = 31
+ K_PSI_MAX, K_IG_MAX, K_VDC_HI, K_ZOH_G) = range(32)
+N_K = 32
 
 # input vector u (held over the period)
 (U_VPOS, U_PHASE, U_FREQ, U_VNEG, U_PHINEG, U_WG, U_MRD, U_MRQ, U_MGD, U_MGQ, U_THS0, U_K0) = range(12)
@@ -124,6 +124,9 @@ def integrate_period(x, p, u, n_steps, h, meas):
     k_car = int(u[U_K0])
     th_s0 = u[U_THS0]
     fifth = p[K_ORDER] == 5.0
+    w_sl = (1.0 - w_g) * w_b
+    x_h = 0.5 * w_sl * n_half * h   # half the angle the rotor frame turns in a carrier half period
+    zoh_r = x_h / math.sin(x_h) if abs(x_h) > 1e-9 else 1.0
     two_pi = 2.0 * math.pi
     acc_te = 0.0
     acc_p = 0.0
@@ -135,15 +138,21 @@ def integrate_period(x, p, u, n_steps, h, meas):
         th_mid = th_s0 + w_b * t_mid
         v_th = thevenin_voltage(v_pos, u[U_PHASE] + dfreq * t_mid, v_neg, phi_neg, th_mid)
         if switching:
+            # symmetric regular sampling: each leg reference is held over the carrier half period and
+            # equals the command at the half period's middle (1/sinc: the staircase's fundamental is m)
             c_lo = carrier_low(k_car, n_half)
+            dt_ref = (0.5 * n_half - (k_car % n_half)) * h
             rot_s = complex(math.cos(th_mid), math.sin(th_mid))
-            m_g = pwm_vector(m_g_cmd * rot_s, c_lo, inv_w) * rot_s.conjugate()
+            a_ref = th_s0 + w_b * (j * h + dt_ref)
+            m_g = pwm_vector(m_g_cmd * (p[K_ZOH_G] * complex(math.cos(a_ref), math.sin(a_ref))), c_lo,
+                             inv_w) * rot_s.conjugate()
             if crowbar:
                 m_r = 0j
             else:
-                sl_mid = th_sl + (1.0 - w_g) * w_b * 0.5 * h
-                rot_r = complex(math.cos(sl_mid), math.sin(sl_mid))
-                m_r = pwm_vector(m_r_cmd * rot_r, c_lo, inv_w) * rot_r.conjugate()
+                rot_r = complex(math.cos(th_sl + w_sl * 0.5 * h), math.sin(th_sl + w_sl * 0.5 * h))
+                a_ref = th_sl + w_sl * dt_ref
+                m_r = pwm_vector(m_r_cmd * (zoh_r * complex(math.cos(a_ref), math.sin(a_ref))), c_lo,
+                                 inv_w) * rot_r.conjugate()
             k_car += 1
             if k_car >= 2 * n_half:
                 k_car = 0
@@ -164,7 +173,7 @@ def integrate_period(x, p, u, n_steps, h, meas):
         v_dc = v_dc + h6 * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
         acc_te += h6 * (te1 + 2.0 * te2 + 2.0 * te3 + te4)
         acc_p += h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
-        th_sl += (1.0 - w_g) * w_b * h
+        th_sl += w_sl * h
         if th_sl > two_pi:
             th_sl -= two_pi
         elif th_sl < 0.0:

@@ -105,7 +105,7 @@ def turbulence_scale(hub_height: float) -> float:
 
 
 def ntm_sigma(v_hub: float, turbulence_class: str, intensity: float = 0.1) -> float:
-    """NTM standard deviation sigma_1 = I_ref (0.75 V_hub + 5.6) [m/s] (IEC 61400-1 ed. 3 eq. 11)."""
+    """NTM standard deviation sigma_1 = I_ref (0.75 V_hub + 5.6) [m/s] (IEC 61400-1 ed. 3, 6.3.1.3)."""
     if turbulence_class == "intensity":
         return intensity * v_hub
     return TURBULENCE_CLASSES[turbulence_class] * (0.75 * v_hub + 5.6)
@@ -289,7 +289,7 @@ class WindSource:
         return ntm_sigma(v, p.turbulence_class, p.turbulence_intensity)
 
     def eog_amplitude(self) -> float:
-        """V_gust of the extreme operating gust at V_hub = v_mean (IEC 61400-1 ed. 3 eq. 17)."""
+        """V_gust of the extreme operating gust at V_hub = v_mean (IEC 61400-1 ed. 3, 6.3.2.2)."""
         p = self.params
         v_e1 = 0.8 * 1.4 * WIND_CLASSES[p.wind_class]
         sigma1 = self.sigma(p.v_mean)

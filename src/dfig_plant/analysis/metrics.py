@@ -23,9 +23,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.ndimage import uniform_filter1d
-from scipy.signal import find_peaks
-from scipy.signal.windows import tukey
 
 
 class Extrema(NamedTuple):
@@ -114,6 +111,56 @@ def resample_uniform(t, y, dt: float | None = None) -> tuple[np.ndarray, np.ndar
     n = int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1
     tu = t[0] + step * np.arange(n)
     return tu, np.interp(tu, t, y)
+
+
+def moving_average(y: np.ndarray, n: int) -> np.ndarray:
+    """Centred moving average over ``n`` samples (``n`` odd), the ends padded with the end values."""
+    if n <= 1:
+        return np.asarray(y, dtype=float)
+    h = n // 2
+    yp = np.concatenate((np.full(h, y[0]), y, np.full(h, y[-1])))
+    c = np.concatenate(([0.0], np.cumsum(yp)))
+    return (c[n:] - c[:-n]) / n
+
+
+def tukey(n: int, alpha: float) -> np.ndarray:
+    """Tukey (tapered cosine) window: cosine tapers over ``alpha / 2`` of the length at each end."""
+    if n < 2 or alpha <= 0:
+        return np.ones(n)
+    x = np.arange(n) / (n - 1)
+    w = np.ones(n)
+    a2 = alpha / 2
+    lo, hi = x < a2, x > 1 - a2
+    w[lo] = 0.5 * (1 - np.cos(np.pi * x[lo] / a2))
+    w[hi] = 0.5 * (1 - np.cos(np.pi * (1 - x[hi]) / a2))
+    return w
+
+
+def find_peaks(y: np.ndarray, distance: int = 1) -> np.ndarray:
+    """Indices of local maxima (the middle sample of a flat top), at least ``distance`` samples apart;
+    of two closer ones the higher is kept (as ``scipy.signal.find_peaks(y, distance=...)``)."""
+    y = np.asarray(y, dtype=float)
+    if y.size < 3:
+        return np.zeros(0, dtype=int)
+    d = np.diff(y)
+    # rising into i, then falling after a (possibly flat) top: handle plateaus by skipping zero slopes
+    nz = np.nonzero(d)[0]
+    if nz.size < 2:
+        return np.zeros(0, dtype=int)
+    sd = np.sign(d[nz])
+    turn = np.nonzero((sd[:-1] > 0) & (sd[1:] < 0))[0]
+    peaks = (nz[turn] + 1 + nz[turn + 1]) // 2  # rise ends at nz[turn] + 1, fall starts at nz[turn + 1]
+    if distance <= 1 or peaks.size < 2:
+        return peaks
+    keep = np.ones(peaks.size, dtype=bool)
+    for j in np.argsort(-y[peaks], kind="stable"):
+        if not keep[j]:
+            continue
+        lo = np.searchsorted(peaks, peaks[j] - distance + 1)
+        hi = np.searchsorted(peaks, peaks[j] + distance - 1, side="right")
+        keep[lo:j] = False
+        keep[j + 1:hi] = False
+    return peaks[keep]
 
 
 def _odd(n_samples: float) -> int:
@@ -219,7 +266,7 @@ def settling_time(t, y, t_event: float | None = None, band: float = 0.02, band_a
         t, y = resample_uniform(t, y)
         n = _odd(smooth_s / (t[1] - t[0]))
         if n > 1:
-            y = uniform_filter1d(y, n, mode="nearest")
+            y = moving_average(y, n)
     fin = steady_value(t, y, final_window_s) if final is None else float(final)
     dev = np.abs(y - fin)
     big = float(np.max(dev))
@@ -305,8 +352,8 @@ def dominant_frequency(t, y, t0: float | None = None, t1: float | None = None, f
 
 def _turning_points(y: np.ndarray, distance: int) -> np.ndarray:
     """Indices of alternating maxima and minima (of two same-kind neighbours the more extreme one)."""
-    imax, _ = find_peaks(y, distance=distance)
-    imin, _ = find_peaks(-y, distance=distance)
+    imax = find_peaks(y, distance)
+    imin = find_peaks(-y, distance)
     idx = np.concatenate([imax, imin])
     kind = np.concatenate([np.ones(imax.size, int), -np.ones(imin.size, int)])
     order = np.argsort(idx, kind="stable")

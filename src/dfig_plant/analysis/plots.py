@@ -101,6 +101,8 @@ def stacked(runs: Sequence[Run], keys: Iterable[str], labels: Sequence[str] | No
                 ax.step(t, y, where="post", **style)
             else:
                 ax.plot(t, y, **style)
+        if key in _BINARY:
+            ax.set_ylim(-0.1, 1.1)
         unit = got[0][1].unit
         ax.set_ylabel(f"{signal_label(key)}\n[{unit}]" if unit != "-" else signal_label(key), fontsize=8)
         ax.text(0.005, 0.95, f"({chr(97 + n)})", transform=ax.transAxes, va="top", fontsize=8)

@@ -158,6 +158,8 @@ def signal_metrics(t: np.ndarray, y: np.ndarray, key: str, opts: Options, t_even
     if np.count_nonzero(t >= t_event) >= 1:
         pk = M.peak(t, y, t_event, None, reference=initial, kind="abs")
         res["peak"] = {"value": pk.value, "time": pk.time, "deviation": pk.deviation}
+        ea = M.extrema(t, y, t_event, None)
+        res["after_event"] = {"max": ea.max, "t_max": ea.t_max, "min": ea.min, "t_min": ea.t_min}
     if np.count_nonzero(t >= t_event) >= 2:
         st = M.settling_time(t, y, t_event, band=opts.settle_band, band_abs=opts.settle_abs.get(key),
                              final_window_s=w, smooth_s=opts.smooth_s)
@@ -179,6 +181,10 @@ def _oscillation(t: np.ndarray, y: np.ndarray, key: str, opts: Options, t_post: 
     if o.amplitude <= 1e-9 * max(1.0, float(np.max(np.abs(yy)))):  # flat: no oscillation to speak of
         out.update(freq_hz=None, damping_ratio=None, duration_s=0.0, t_last_above=None, ongoing=False)
         return out
+    te, _ = M.envelope(tt, yy, o.freq_hz)
+    if te.size < 2:  # fewer than four turning points at that frequency: a transient, not an oscillation
+        out.update(freq_hz=None, damping_ratio=None, duration_s=0.0, t_last_above=None, ongoing=False)
+        return out
     out["damping_ratio"] = M.damping_ratio(tt, yy, o.freq_hz)
     d = M.oscillation_duration(tt, yy, threshold=opts.osc_threshold_abs.get(key),
                                threshold_rel=opts.osc_threshold_rel, t0=t_post, freq_hz=o.freq_hz)
@@ -187,7 +193,15 @@ def _oscillation(t: np.ndarray, y: np.ndarray, key: str, opts: Options, t_post: 
 
 
 def analyse_run(run: Run, bases: Bases, opts: Options | None = None) -> dict[str, Any]:
-    """Metrics of every available signal of ``run`` (JSON-ready: nan -> None)."""
+    """Metrics of every available signal of ``run`` (JSON-ready: nan -> None).
+
+    Per signal: ``initial`` (mean over the steady window before the event), ``steady`` (mean over
+    the last steady window), ``min``/``max`` with times over the window, ``after_event``
+    min/max, ``peak`` (the largest excursion from ``initial`` after the event), ``settling`` (from
+    the event), and for speed, torsional torque and power an ``oscillation`` analysed from the
+    fault clearing (or the event): frequency, amplitude, damping ratio, duration (``freq_hz`` None
+    when the signal has fewer than four turning points there: no oscillation).
+    """
     opts = (opts or Options()).check()
     r0, r1 = run.t_range
     lo, hi = opts.window if opts.window is not None else (r0, r1)
@@ -277,8 +291,9 @@ def format_run_table(m: Mapping[str, Any]) -> str:
 
 def compare(metrics: Sequence[Mapping[str, Any]], labels: Sequence[str],
             rows: Iterable[tuple[str, str]] = TABLE1_ROWS) -> dict[str, Any]:
-    """Steady values before/after the event and peaks of each run, and their differences from the
-    first run (000 Table 1: 'error' = |run - reference|)."""
+    """Steady values before the event and at the end, and the maximum and minimum after the event
+    (with times) of each run, and their absolute differences from the first run (000 Table 1:
+    'error' = |run - reference|)."""
     if len(metrics) != len(labels):
         raise ValueError(f"{len(metrics)} runs but {len(labels)} labels; allowed: one label per run")
     table: dict[str, Any] = {}
@@ -288,8 +303,9 @@ def compare(metrics: Sequence[Mapping[str, Any]], labels: Sequence[str],
             s = m["signals"].get(key)
             if s is None:
                 continue
+            ae = s.get("after_event") or {}
             per[lab] = {"initial": s["initial"], "steady": s["steady"],
-                        "peak": (s.get("peak") or {}).get("value"), "t_peak": (s.get("peak") or {}).get("time"),
+                        "max": ae.get("max"), "t_max": ae.get("t_max"), "min": ae.get("min"), "t_min": ae.get("t_min"),
                         "unit": s["unit"]}
         if not per:
             continue
@@ -300,7 +316,7 @@ def compare(metrics: Sequence[Mapping[str, Any]], labels: Sequence[str],
             if lab == ref_label:
                 continue
             diffs[lab] = {q: (None if v[q] is None or ref[q] is None else abs(v[q] - ref[q]))
-                          for q in ("initial", "steady", "peak", "t_peak")}
+                          for q in ("initial", "steady", "max", "t_max", "min", "t_min")}
         table[key] = {"title": title, "reference": ref_label, "values": per, "abs_diff": diffs}
     return _finite({"labels": list(labels), "rows": table})
 
@@ -326,13 +342,14 @@ def format_comparison(cmp: Mapping[str, Any]) -> str:
         pc = [row["title"]]
         for lab in labels:
             v = vals.get(lab)
-            pc.append("-" if v is None or v["peak"] is None else f"{_f(v['peak'])} @ {_f(v['t_peak'])} s")
+            pc.append("-" if v is None or v["max"] is None else
+                      f"{_f(v['max'])} @ {_f(v['t_max'])} s / {_f(v['min'])} @ {_f(v['t_min'])} s")
         for lab in labels[1:]:
             d = row["abs_diff"].get(lab)
-            pc.append("-" if d is None else f"{_f(d['peak'])} ({_f(d['t_peak'])} s)")
+            pc.append("-" if d is None else f"{_f(d['max'])} ({_f(d['t_max'])} s) / {_f(d['min'])} ({_f(d['t_min'])} s)")
         peaks.append(pc)
     for title, hdr, rows in (("steady state (before the event - at the end)", header, body),
-                             ("peaks after the event", ["quantity"] + [f"{lab} peak" for lab in labels] +
+                             ("after the event: max @ time / min @ time", ["quantity"] + [f"{lab}" for lab in labels] +
                               [f"|{lab} - {labels[0]}|" for lab in labels[1:]], peaks)):
         allr = [hdr] + rows
         widths = [max(len(r[i]) for r in allr) for i in range(len(hdr))]

@@ -109,17 +109,21 @@ class BagData:
     runs: dict[str, Run]
     custom_data: dict[str, str]
     other_topics: dict[str, str]  # topic -> msgtype of topics not decoded
+    namespaces: tuple[str, ...] = ()  # every turbine namespace in the bag (also those not decoded)
 
     def run(self, ns: str | None = None) -> Run:
         """The run of namespace ``ns`` (the only/first one if None)."""
-        if not self.runs:
+        if not self.runs and not self.namespaces:
             raise BagReadError(f"{self.path}: no turbine topics (/<ns>/<port> JointState) found; "
                                f"topics present: {', '.join(sorted(self.other_topics)) or 'none'}")
         if ns is None:
+            if not self.runs:
+                raise BagReadError(f"{self.path}: no turbine was read; allowed: {', '.join(self.namespaces)}")
             return self.runs[sorted(self.runs)[0]]
         ns = ns.strip("/")
         if ns not in self.runs:
-            raise BagReadError(f"{self.path}: no turbine namespace {ns!r}; allowed: {', '.join(sorted(self.runs))}")
+            known = sorted(set(self.namespaces) | set(self.runs))
+            raise BagReadError(f"{self.path}: no turbine namespace {ns!r}; allowed: {', '.join(known) or 'none'}")
         return self.runs[ns]
 
 
@@ -252,7 +256,18 @@ def _progress_printer(label: str) -> Callable[[int, int], None]:
     return report
 
 
-def _iter_rosbags(path: Path) -> tuple[Iterable[tuple[str, str, Any]], int, dict[str, str], Any]:
+def _wanted(topic: str, msgtype: str, want: set[str] | None) -> bool:
+    """Topics worth decoding: JointState under a wanted namespace, and /diagnostics."""
+    if msgtype == DIAGNOSTIC_ARRAY:
+        return True
+    if msgtype != JOINT_STATE:
+        return False
+    split = _split_topic(topic)
+    return split is not None and (want is None or split[0] in want)
+
+
+def _iter_rosbags(path: Path, want: set[str] | None):
+    """(messages of the wanted topics, their count, custom metadata, every (topic, msgtype))."""
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
 
@@ -263,19 +278,23 @@ def _iter_rosbags(path: Path) -> tuple[Iterable[tuple[str, str, Any]], int, dict
         cd = getattr(getattr(r, "metadata", None), "custom", None)
         if isinstance(cd, Mapping):
             custom.update({str(k): str(v) for k, v in cd.items()})
-    total = sum(c.msgcount for c in reader.connections)
+    cons = [c for c in reader.connections if _wanted(c.topic, c.msgtype, want)]
+    total = sum(c.msgcount for c in cons)
+    topics = sorted({(c.topic, c.msgtype) for c in reader.connections})
 
     def gen():
         try:
-            for con, _, raw in reader.messages():
-                yield con.topic, con.msgtype, raw
+            if cons:
+                for con, _, raw in reader.messages(connections=cons):
+                    yield con.topic, con.msgtype, raw
         finally:
             reader.close()
 
-    return gen(), total, custom, reader
+    return gen(), total, custom, topics
 
 
-def _iter_mcap(path: Path) -> tuple[Iterable[tuple[str, str, Any]], int, dict[str, str], Any]:
+def _iter_mcap(path: Path, want: set[str] | None):
+    """Bare .mcap files (no metadata.yaml): every message is scanned; topics filled as they come."""
     try:
         from mcap.reader import make_reader
     except ImportError:
@@ -285,26 +304,30 @@ def _iter_mcap(path: Path) -> tuple[Iterable[tuple[str, str, Any]], int, dict[st
     if not files:
         raise BagReadError(f"{path}: neither metadata.yaml nor a .mcap file found; allowed: a rosbag2 bag "
                            "directory (MCAP or sqlite3) or an .mcap file")
+    topics: set[tuple[str, str]] = set()
 
     def gen():
         for f in files:
             with open(f, "rb") as fh:
                 try:
                     for schema, channel, message in make_reader(fh).iter_messages():
-                        yield channel.topic, schema.name if schema else "", message.data
+                        typ = schema.name if schema else ""
+                        topics.add((channel.topic, typ))
+                        if _wanted(channel.topic, typ, want):
+                            yield channel.topic, typ, message.data
                 except Exception as exc:  # truncated tail of an interrupted recording: keep what was read
                     print(f"warning: {f}: stopped reading at a damaged record ({exc})", file=sys.stderr)
 
-    return gen(), 0, {}, None
+    return gen(), 0, {}, topics
 
 
 def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress: bool = True) -> BagData:
     """Read every JointState topic of a bag into :class:`Series`, grouped into one :class:`Run` per namespace.
 
-    ``namespaces`` restricts decoding to those turbines; ``progress`` prints progress to stderr
-    when the read takes more than a few seconds. ``/diagnostics`` (DiagnosticArray) is decoded
-    into the last value of every key per status name and attached to the run whose namespace
-    starts the status name (``"wt1/..."``), else to every run.
+    ``namespaces`` restricts decoding to those turbines (the others are not read at all);
+    ``progress`` prints progress to stderr when the read takes more than a few seconds.
+    ``/diagnostics`` (DiagnosticArray) is decoded into the last value of every key per status name
+    and attached to the run whose namespace starts the status name (``"wt1/..."``), else to every run.
     """
     path = Path(path)
     if not path.exists():
@@ -313,13 +336,12 @@ def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress
     bagdir = path.parent if path.is_file() else path
     if (bagdir / "metadata.yaml").exists():
         try:
-            msgs, total, custom, _ = _iter_rosbags(bagdir)
+            msgs, total, custom, topics = _iter_rosbags(bagdir, want)
         except Exception as exc:  # rosbags' own error classes; re-raised with the path
             raise BagReadError(f"{path}: cannot open bag: {exc}") from exc
     else:
-        msgs, total, custom, _ = _iter_mcap(path)
+        msgs, total, custom, topics = _iter_mcap(path, want)
     acc: dict[str, _TopicAccumulator] = {}
-    other: dict[str, str] = {}
     diag_raw: list[Any] = []
     report = _progress_printer(f"reading {path.name}") if progress else None
     done = 0
@@ -328,16 +350,12 @@ def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress
         if report and done % 20000 == 0:
             report(done, max(total, done))
         if msgtype == JOINT_STATE:
-            split = _split_topic(topic)
-            if split is not None and (want is None or split[0] in want):
-                a = acc.get(topic)
-                if a is None:
-                    a = acc[topic] = _TopicAccumulator()
-                a.add(raw)
-                continue
-        if msgtype == DIAGNOSTIC_ARRAY:
+            a = acc.get(topic)
+            if a is None:
+                a = acc[topic] = _TopicAccumulator()
+            a.add(raw)
+        elif msgtype == DIAGNOSTIC_ARRAY:
             diag_raw.append(bytes(raw))
-        other.setdefault(topic, msgtype)
     if report and done >= 20000:
         report(done, done)
     runs: dict[str, Run] = {}
@@ -352,7 +370,9 @@ def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress
         owners = [r for ns, r in runs.items() if name.strip("/").startswith(ns)] or list(runs.values())
         for r in owners:
             r.diagnostics[name] = kv
-    return BagData(str(path), runs, custom, other)
+    seen = sorted({sp[0] for t, m in topics if m == JOINT_STATE and (sp := _split_topic(t)) is not None})
+    other = {t: m for t, m in sorted(topics) if m != JOINT_STATE or _split_topic(t) is None}
+    return BagData(str(path), runs, custom, other, tuple(seen))
 
 
 def _decode_diagnostics(raws: list[bytes]) -> dict[str, dict[str, str]]:

@@ -1,0 +1,510 @@
+#!/usr/bin/env python3
+"""Run a scenario on the ROS 2 graph: every component a lockstep node, the coordinator owning time.
+
+    scripts/run_scenario.py SCENARIO.yaml [--model full|simplified_1|simplified_2] [--turbines N]
+        [--mode composed|processes] [--realtime] [--bag DIR] [--duration S]
+        [--set [wtK:]role.param=value ...] [--without ROLE ...] [--domain-id N]
+        [--network localhost|any] [--npz FILE]
+
+* ``composed``: all nodes in this process on one rclpy EventsExecutor (fastest); ``processes``:
+  one process per node (``python -m <node module>``), logs in ``--log-dir``.
+* The whole scenario (every turbine's parameters, the operating point and the faults) is
+  validated before anything starts: exit code 2 with the message on a bad value.
+* ``--set role.param=value`` applies to every turbine, ``--set wt2:role.param=value`` to one; the
+  overrides go to every node of the turbine (they all solve the same operating point).
+* ``--without ROLE`` leaves a role to a node of your own (e.g. ``scripts/examples/external_rsc.py``);
+  the run waits for it to publish and subscribe the role's ports.
+* Discovery is restricted to this host (``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
+  ``config/fastdds_localhost.xml``) unless ``--network any``.
+* Faults of the scenario are scheduled through each injector's service before time is granted.
+* Progress (sim time, sim-s per wall-s) on stderr; a summary per turbine at the end on stdout.
+
+Exit codes: 0 done; 1 a node failed or died (named); 2 bad scenario, parameter or fault; 3 the
+handshake timed out (what is missing is listed); 130 interrupted (Ctrl-C / SIGTERM).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any
+
+EXIT_OK, EXIT_NODE, EXIT_CONFIG, EXIT_HANDSHAKE, EXIT_INTERRUPT = 0, 1, 2, 3, 130
+
+
+# --- command line -------------------------------------------------------------------------------
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("scenario", help="scenario YAML file (config/scenarios/*.yaml)")
+    p.add_argument("--model", choices=("full", "simplified_1", "simplified_2"), help="model variant")
+    p.add_argument("--turbines", type=int, help="number of turbines (namespaces wt1..wtN)")
+    p.add_argument("--mode", choices=("composed", "processes"), default="composed",
+                   help="all nodes in one process (default) or one process per node")
+    p.add_argument("--realtime", action="store_true", help="sim time follows wall time (overruns on /diagnostics)")
+    p.add_argument("--bag", metavar="DIR", help="record every topic into a rosbag2 bag in DIR")
+    p.add_argument("--npz", metavar="FILE", help="also save every port sample to a numpy .npz (quick analysis)")
+    p.add_argument("--duration", type=float, metavar="S", help="simulated duration [s]")
+    p.add_argument("--set", action="append", default=[], metavar="[wtK:]ROLE.PARAM=VALUE",
+                   help="parameter override (repeatable); role 'global' for every node, 'scenario' for the run")
+    p.add_argument("--without", action="append", default=[], metavar="ROLE",
+                   help="do not start this role's node: a node of your own provides its ports")
+    p.add_argument("--domain-id", type=int, metavar="N", help="ROS_DOMAIN_ID (default: the environment's)")
+    p.add_argument("--network", choices=("localhost", "any"), default="localhost",
+                   help="discovery on this host only (default) or as configured in the environment")
+    p.add_argument("--log-dir", metavar="DIR", help="processes mode: node logs (default: a temporary folder)")
+    p.add_argument("--handshake-timeout", type=float, default=120.0, metavar="S",
+                   help="give up if the graph is not connected after S wall seconds (default 120)")
+    p.add_argument("--factory", default="dfig_plant.assembly", help=argparse.SUPPRESS)  # tests: fake components
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        p.error(f"--domain-id {args.domain_id}: allowed 0..232")
+    return args
+
+
+def configure_environment(network: str, domain_id: int | None, env: Any = None) -> Any:
+    """Restrict discovery to this host (unless ``network == 'any'``) and set the domain id."""
+    from dfig_plant.scenario import config_dir
+
+    env = os.environ if env is None else env
+    if network == "localhost":
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(config_dir() / "fastdds_localhost.xml")
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    return env
+
+
+def split_sets(sets: list[str]) -> tuple[list[str], dict[str, list[str]]]:
+    """``[wtK:]role.param=value`` strings -> (for every turbine, {namespace: for that one})."""
+    common, per = [], {}
+    for s in sets:
+        head, eq, _ = s.partition("=")
+        if ":" in head and eq:
+            ns, _, rest = s.partition(":")
+            per.setdefault(ns.strip("/"), []).append(rest)
+        else:
+            common.append(s)
+    return common, per
+
+
+class Plan:
+    """Everything validated before anything starts."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        from dfig_plant.core.component import to_ns
+        from dfig_plant.scenario import ROLES, load_scenario
+
+        self.args = args
+        self.path = str(Path(args.scenario).resolve())
+        common, per = split_sets(args.set)
+        base = list(common)
+        if args.model:
+            base.append(f"global.model={args.model}")
+        if args.duration is not None:
+            base.append(f"scenario.duration={args.duration!r}")
+        if args.turbines is not None:
+            base.append(f"scenario.turbines={args.turbines}")
+        if args.realtime:
+            base.append("scenario.realtime=true")
+        first = load_scenario(self.path, base)
+        for ns in per:
+            if ns not in first.turbines:
+                raise KeyError(f"--set {ns}:...: no turbine {ns!r}; turbines: {', '.join(first.turbines)}")
+        self.overrides = {ns: tuple(base + per.get(ns, [])) for ns in first.turbines}
+        self.scenarios = {ns: load_scenario(self.path, ov) for ns, ov in self.overrides.items()}
+        for ns, sc in self.scenarios.items():
+            if (sc.rates, sc.duration_s, sc.model) != (first.rates, first.duration_s, first.model):
+                raise ValueError(f"turbine {ns}: rates, duration and model must be the same for every turbine")
+        self.scenario = first
+        self.factory_name = args.factory
+        self.factory = importlib.import_module(args.factory)
+        self.roles = tuple(self.factory.roles_for(first.model))
+        for role in args.without:
+            if role not in ROLES:
+                raise KeyError(f"--without {role}: unknown role; allowed: {', '.join(ROLES)}")
+            if role not in self.roles:
+                raise KeyError(f"--without {role}: model {first.model} has no such node; roles: {', '.join(self.roles)}")
+        self.started_roles = tuple(r for r in self.roles if r not in args.without)
+        for ns, sc in self.scenarios.items():
+            try:
+                self.factory.build_all(sc)   # parameters, operating point, faults
+            except Exception as exc:
+                exc.args = (f"turbine {ns}: {exc}",) if len(self.scenarios) > 1 else exc.args
+                raise
+        t_end = to_ns(first.duration_s)
+        self.t_end_ns = t_end - t_end % first.rates.control_ns
+
+
+# --- node processes -----------------------------------------------------------------------------
+
+
+class Child:
+    """One node process (own session, so a terminal Ctrl-C reaches only the launcher)."""
+
+    def __init__(self, name: str, cmd: list[str], log_path: Path) -> None:
+        self.name = name
+        self.log_path = log_path
+        self.log = open(log_path, "wb")
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     start_new_session=True)
+
+    def tail(self, n: int = 15) -> str:
+        try:
+            lines = self.log_path.read_text(errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + ln for ln in lines[-n:])
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        import signal
+
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.terminate()
+                try:
+                    self.proc.wait(2.0)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait()
+        self.log.close()
+
+
+def node_command(role: str, ns: str, params_file: Path) -> list[str]:
+    from dfig_plant.nodes import node_module
+
+    module = node_module(role)
+    try:
+        found = importlib.util.find_spec(module) is not None
+    except ModuleNotFoundError:
+        found = False
+    head = [sys.executable, "-m", module] if found else [sys.executable, "-m", "dfig_msgs_py.lockstep", role]
+    return head + ["--ros-args", "-r", f"__ns:=/{ns}", "--params-file", str(params_file)]
+
+
+def write_params_file(path: Path, ns: str, role: str, plan: Plan) -> None:
+    import yaml
+
+    params: dict[str, Any] = {"scenario": plan.path, "component_factory": plan.factory_name}
+    if plan.overrides[ns]:
+        params["overrides"] = list(plan.overrides[ns])
+    path.write_text(yaml.safe_dump({f"/{ns}/{role}": {"ros__parameters": params}}, sort_keys=False))
+
+
+# --- the launch ---------------------------------------------------------------------------------
+
+
+class Launch:
+    def __init__(self, plan: Plan) -> None:
+        self.plan = plan
+        self.args = plan.args
+        self.children: list[Child] = []
+        self.nodes: list[Any] = []
+        self.failure: str | None = None
+        self.exit_code = EXIT_OK
+        self.summary: dict[str, Any] = {}
+        self._tmp = tempfile.TemporaryDirectory(prefix="dfig_run_")
+        self.log_dir = Path(self.args.log_dir or self._tmp.name)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+
+    # ---- building -----------------------------------------------------------------------------
+    def start(self) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+        from sensor_msgs.msg import JointState
+
+        from dfig_msgs_py import topics
+        from dfig_plant.nodes.coordinator import Coordinator, expected_graph
+
+        plan = self.plan
+        extra = int(bool(self.args.bag)) + int(bool(self.args.npz))
+        expected = expected_graph(plan.scenarios, plan.factory, self.args.without, extra)
+        self.executor = EventsExecutor()
+        self.coordinator = Coordinator(expected, plan.t_end_ns, plan.scenario.rates, realtime=plan.scenario.realtime)
+        self.executor.add_node(self.coordinator)
+        self.monitor = rclpy.create_node("run_scenario", start_parameter_services=False)
+        self.executor.add_node(self.monitor)
+        for ns in plan.scenarios:
+            self.monitor.create_subscription(JointState, topics.topic_name("summary", ns),
+                                             lambda m, ns=ns: self.summary.__setitem__(ns, topics.unpack_summary(m)),
+                                             topics.SUMMARY_QOS)
+        self.probe = None
+        if self.args.npz:
+            self.probe = PortProbe(expected.ports)
+            self.executor.add_node(self.probe)
+        if self.args.bag:
+            self._start_recorder()
+        if self.args.mode == "composed":
+            self._start_composed()
+        else:
+            self._start_processes()
+
+    def _start_composed(self) -> None:
+        from rclpy.parameter import Parameter
+
+        from dfig_msgs_py.lockstep import LockstepNode
+        from dfig_plant.nodes import node_class
+
+        for ns, overrides in self.plan.overrides.items():
+            params = [Parameter("scenario", value=self.plan.path),
+                      Parameter("component_factory", value=self.plan.factory_name)]
+            if overrides:   # (an empty list would not be typed as a string array)
+                params.append(Parameter("overrides", Parameter.Type.STRING_ARRAY, list(overrides)))
+            for role in self.plan.started_roles:
+                try:
+                    cls = node_class(role)
+                    node = cls(namespace=ns, parameter_overrides=params)
+                except ModuleNotFoundError:
+                    node = LockstepNode(role, namespace=ns, parameter_overrides=params)
+                self.nodes.append(node)
+                self.executor.add_node(node)
+
+    def _start_processes(self) -> None:
+        for ns in self.plan.overrides:
+            for role in self.plan.started_roles:
+                pf = Path(self._tmp.name) / f"{ns}.{role}.params.yaml"
+                write_params_file(pf, ns, role, self.plan)
+                self.children.append(Child(f"/{ns}/{role}", node_command(role, ns, pf),
+                                           self.log_dir / f"{ns}.{role}.log"))
+
+    def _start_recorder(self) -> None:
+        cmd = [sys.executable, "-m", "dfig_plant.nodes.recorder", "--ros-args",
+               "-p", f"output:={Path(self.args.bag).resolve()}", "-p", f"scenario:={self.plan.path}",
+               "-p", f"end_time:={self.plan.t_end_ns * 1e-9!r}",
+               "-p", f"namespaces:=[{', '.join(repr(ns) for ns in self.plan.scenarios)}]"]
+        self.children.append(Child("/recorder", cmd, self.log_dir / "recorder.log"))
+
+    # ---- running ------------------------------------------------------------------------------
+    def check_children(self) -> None:
+        for c in self.children:
+            rc = c.proc.poll()
+            if rc is not None and self.failure is None:
+                self.failure = f"node {c.name} exited with code {rc}" + (f":\n{c.tail()}" if c.tail() else "")
+                self.exit_code = EXIT_NODE if rc != 2 else EXIT_CONFIG
+
+    def run(self) -> int:
+        from rclpy.task import Future
+
+        from dfig_msgs_py.lockstep import LockstepError
+        from dfig_plant.runner import ProgressBar
+
+        co = self.coordinator
+        t0 = time.monotonic()
+        last_note = t0
+        # 1. handshake
+        while co.phase == "handshake":
+            self.executor.spin_once(timeout_sec=0.05)
+            self.check_children()
+            if self.failure:
+                return self.exit_code
+            now = time.monotonic()
+            if now - t0 > self.args.handshake_timeout:
+                self.failure = "handshake timed out; still waiting for:\n  " + "\n  ".join(co.missing())
+                return EXIT_HANDSHAKE
+            if now - last_note > 5.0:
+                last_note = now
+                missing = co.missing()
+                print(f"waiting for {len(missing)} endpoint(s): " + "; ".join(missing[:4]), file=sys.stderr)
+        # 2. faults, through the injector's service (in-process call when composed)
+        if not self._schedule_faults():
+            return self.exit_code
+        # 3. run
+        done = Future()
+        bar = None if self.args.quiet else ProgressBar(self.plan.t_end_ns, label=f"{self.plan.scenario.name} ")
+        if bar is not None:
+            co.on_progress = bar
+        co.on_finish = lambda: done.done() or done.set_result(co.phase)
+
+        def supervise() -> None:
+            self.check_children()
+            if self.failure and not done.done():
+                done.set_result("failed")
+
+        timer = self.monitor.create_timer(0.2, supervise)
+        co.start()
+        try:
+            self.executor.spin_until_future_complete(done)
+        except LockstepError as exc:
+            self.failure = str(exc)
+            self.exit_code = EXIT_NODE
+        finally:
+            timer.cancel()
+            if bar is not None:
+                bar.close()
+        if co.phase == "failed" and not self.failure:
+            self.failure = co.failure
+            self.exit_code = EXIT_NODE
+        if self.failure:
+            return self.exit_code or EXIT_NODE
+        if not done.done():       # context shut down by a signal
+            return EXIT_INTERRUPT
+        # let the last summary messages arrive
+        t_stop = time.monotonic() + 0.3
+        while time.monotonic() < t_stop:
+            self.executor.spin_once(timeout_sec=0.05)
+        if self.args.bag:
+            self._wait_recorder()
+        return self.exit_code
+
+    def _schedule_faults(self) -> bool:
+        specs = list(self.plan.scenario.faults)
+        if not specs or "grid_fault_injector" not in self.plan.started_roles:
+            return True
+        if self.args.mode == "composed":
+            for node in self.nodes:
+                if node.role == "grid_fault_injector":
+                    for spec in specs:
+                        ok, reason = node.inject(spec)
+                        if not ok:
+                            self.failure = f"{node.fqn}: fault {spec!r} {reason}"
+                            self.exit_code = EXIT_CONFIG
+                            return False
+            return True
+        from dfig_msgs_py.services import ServiceTimeout, schedule_faults
+        from dfig_plant.core.errors import ScenarioError
+
+        try:
+            schedule_faults(specs, tuple(self.plan.scenarios))
+        except ScenarioError as exc:
+            self.failure, self.exit_code = str(exc), EXIT_CONFIG
+            return False
+        except ServiceTimeout as exc:
+            self.failure, self.exit_code = str(exc), EXIT_NODE
+            return False
+        return True
+
+    def _wait_recorder(self) -> None:
+        from dfig_msgs_py.services import RecorderClient, ServiceTimeout
+
+        try:
+            with RecorderClient() as rc:
+                rc.wait_complete(timeout_s=60.0)
+        except ServiceTimeout as exc:
+            self.failure, self.exit_code = str(exc), EXIT_NODE
+
+    # ---- ending -------------------------------------------------------------------------------
+    def stop(self) -> None:
+        for c in self.children:
+            try:
+                c.stop()
+            except Exception as exc:  # noqa: BLE001 - keep stopping the others
+                print(f"warning: stopping {c.name}: {exc}", file=sys.stderr)
+        for n in self.nodes + [getattr(self, "coordinator", None), getattr(self, "monitor", None),
+                               getattr(self, "probe", None)]:
+            if n is None:
+                continue
+            try:
+                n.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        if not self.failure:
+            self._tmp.cleanup()   # keep the node logs of a failed run
+
+    def report(self) -> str:
+        co = self.coordinator
+        sc = self.plan.scenario
+        lines = [f"{sc.name}: model {sc.model}, {self.args.mode}, {len(self.plan.scenarios)} turbine(s): "
+                 f"{co.progress_ns * 1e-9:.3f} s simulated at {co.sim_per_wall:.3f} sim-s/wall-s"
+                 + (f", {co.overruns} realtime overrun(s), max lag {co.max_lag_ns * 1e-6:.1f} ms"
+                    if co.realtime else "")]
+        lines.append(f"{'turbine':<8} {'t [s]':>8} {'P [MW]':>9} {'Q [Mvar]':>9} {'speed [rpm]':>12} "
+                     f"{'pitch [deg]':>12}")
+        for ns in self.plan.scenarios:
+            s = self.summary.get(ns)
+            if s is None:
+                lines.append(f"{ns:<8} (no summary received)")
+                continue
+            t, v = s
+            lines.append(f"{ns:<8} {t * 1e-9:8.3f} {v.P_MW:9.4f} {v.Q_Mvar:9.4f} {v.speed_rpm:12.2f} "
+                         f"{v.pitch_deg:12.3f}")
+        return "\n".join(lines)
+
+
+class PortProbe:
+    """Collects every port sample (for ``--npz``): keys ``<ns>/<port>/t_ns`` and ``<ns>/<port>/values``."""
+
+    def __new__(cls, port_topics: tuple[str, ...]):
+        import rclpy
+        from sensor_msgs.msg import JointState
+
+        from dfig_msgs_py import topics
+
+        node = rclpy.create_node("port_probe", start_parameter_services=False)
+        node.samples = {}
+        for topic in port_topics:
+            port = topic.rsplit("/", 1)[1]
+            codec = topics.PortCodec(port)
+            store: deque = deque()
+            node.samples[topic.strip("/")] = store
+            node.create_subscription(JointState, topic, lambda m, c=codec, s=store: s.append(c.unpack(m)),
+                                     topics.PORT_QOS)
+        return node
+
+
+def save_npz(path: str, probe: Any) -> None:
+    import numpy as np
+
+    arrays = {}
+    for key, store in probe.samples.items():
+        ts = np.array([t for t, _ in store], dtype=np.int64)
+        vs = np.array([v for _, v in store], dtype=float)
+        arrays[f"{key}/t_ns"] = ts
+        arrays[f"{key}/values"] = vs.reshape(len(ts), -1)
+    np.savez(path, **arrays)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    configure_environment(args.network, args.domain_id)
+    from dfig_plant.core.errors import DfigError
+
+    try:
+        plan = Plan(args)
+    except (DfigError, KeyError, ValueError, ImportError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"error: {msg}", file=sys.stderr)
+        return EXIT_CONFIG
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init()
+    launch = Launch(plan)
+    rc = EXIT_OK
+    try:
+        launch.start()
+        rc = launch.run()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        rc = EXIT_INTERRUPT
+    finally:
+        launch.stop()
+    if launch.probe is not None and rc in (EXIT_OK,) and args.npz:
+        save_npz(args.npz, launch.probe)
+    if rc == EXIT_OK:
+        print(launch.report())
+    elif rc == EXIT_INTERRUPT:
+        print("interrupted; every node stopped", file=sys.stderr)
+    else:
+        print(f"error: {launch.failure}", file=sys.stderr)
+        if launch.children and rc == EXIT_NODE:
+            print(f"node logs: {launch.log_dir}", file=sys.stderr)
+    rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

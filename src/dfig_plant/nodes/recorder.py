@@ -1,0 +1,370 @@
+"""Bag recorder node: every topic of every turbine into a rosbag2 bag, written with ``rosbags``.
+
+Records, per turbine namespace, each port topic ``/<ns>/<port>`` and ``/<ns>/summary``, plus
+``/diagnostics`` and ``/clock`` (names, types and QoS from :mod:`dfig_msgs_py.topics`), as raw
+CDR (no deserialisation). Choices:
+
+* storage MCAP (default) or sqlite3 (``storage``), rosbag2 format version 9, Jazzy typestore
+  (message definitions and RIHS01 hashes), the publishers' offered QoS profiles per topic in
+  ``metadata.yaml`` (as discovered when the topic's first message arrives; where the discovered
+  reliability, durability and liveliness equal the topic table's profile, that profile, whose
+  history and depth discovery does not report);
+* log time = the message's ``header.stamp`` (``Clock.clock`` for ``/clock``) = simulation time,
+  never wall time, so the bag's time axis is the simulation's;
+* port samples stamped after the run's end are not written (the bag covers ``[0, end]`` like the
+  in-process runner's trajectory);
+* robustness: every ``flush_period`` (wall s) the pending MCAP chunk is closed and the file
+  flushed (sqlite3: committed), so a killed recorder loses at most that much and
+  :func:`dfig_msgs_py.bags.recover` rebuilds the rest; on SIGINT/SIGTERM, on shutdown and on
+  normal end the writer is closed (index, summary and ``metadata.yaml`` written);
+* completion: when every port topic that is fed (has a publisher or sent data) has its last
+  sample, i.e. its next one (latest stamp + its sample spacing) would lie beyond the end, the bag
+  is closed and ``/recorder/status``
+  (Trigger, :mod:`dfig_msgs_py.services`) answers ``success = True`` with the counts; the
+  launcher waits for that before stopping the graph;
+* flow control: the recorder reports its progress (the oldest latest stamp over the fed port
+  topics; the end time once complete) on ``/sim/status`` like a lockstep node
+  (:func:`dfig_msgs_py.topics.pack_status`; its ``sub:`` entries list only topics with a
+  publisher, so they never hold up a handshake), so a coordinator that counts ``/recorder``
+  among its nodes never lets producers run more than its window ahead of the bag (port topics
+  are keep-last: a sample overwritten before the recorder read it would be lost from the bag).
+
+In a composed (one-process) launch call :meth:`RecorderNode.close` when the run ends.
+Run alone: ``python -m dfig_plant.nodes.recorder --ros-args -p output:=out/bag -p end_time:=20.0
+-p namespaces:="['wt1']"`` (or ``-p scenario:=SCENARIO.yaml`` for the namespaces and the end).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from dfig_msgs_py import services, topics
+from dfig_msgs_py.bags import stamp_of, typestore
+from dfig_msgs_py.ports import PORTS
+
+STORAGES = ("mcap", "sqlite3")
+STATUS_PERIOD_S = 0.1
+
+
+# --- the writer side, no ROS ---------------------------------------------------------------------
+
+def rosbags_qos(profile) -> Any:
+    """An rclpy ``QoSProfile`` as a ``rosbags.interfaces.Qos`` (same enum codes; durations in s+ns)."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    def dur(d) -> QosTime:
+        ns = int(getattr(d, "nanoseconds", d))
+        return QosTime(*divmod(ns, 1_000_000_000))
+
+    def enum(cls, value, unknown):
+        try:
+            return cls(int(value))
+        except ValueError:
+            return unknown
+
+    return Qos(enum(QosHistory, profile.history, QosHistory.UNKNOWN), int(profile.depth),
+               enum(QosReliability, profile.reliability, QosReliability.UNKNOWN),
+               enum(QosDurability, profile.durability, QosDurability.UNKNOWN),
+               dur(profile.deadline), dur(profile.lifespan),
+               enum(QosLiveliness, profile.liveliness, QosLiveliness.UNKNOWN),
+               dur(profile.liveliness_lease_duration), bool(profile.avoid_ros_namespace_conventions))
+
+
+class BagSink:
+    """A rosbags ``Writer`` fed with raw CDR messages: log time = the message's stamp.
+
+    ``path`` must not exist. ``flush()`` makes what was written so far survive a kill;
+    ``close()`` (idempotent) finishes the bag.
+    """
+
+    def __init__(self, path: str | Path, storage: str = "mcap", custom: Mapping[str, str] | None = None) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        if storage not in STORAGES:
+            raise ValueError(f"storage = {storage!r}; allowed: {', '.join(STORAGES)}")
+        self.path = Path(path)
+        if self.path.exists():
+            raise FileExistsError(f"bag {self.path} exists already; allowed: a path that does not exist yet")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.storage = storage
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self.writer = Writer(self.path, version=Writer.VERSION_LATEST, storage_plugin=plugin)
+        for k, v in (custom or {}).items():
+            self.writer.set_custom_data(str(k), str(v))
+        self.writer.open()
+        self.connections: dict[str, Any] = {}
+        self.counts: dict[str, int] = {}
+        self.closed = False
+
+    def add_topic(self, topic: str, msgtype: str, qos: Sequence[Any] = ()) -> None:
+        if topic not in self.connections:
+            self.connections[topic] = self.writer.add_connection(topic, msgtype, typestore=typestore(),
+                                                                 offered_qos_profiles=list(qos))
+            self.counts[topic] = 0
+
+    def write(self, topic: str, raw: bytes, t_ns: int | None = None) -> int:
+        """Write one serialised message, logged at its stamp (or ``t_ns``); returns the log time."""
+        t = stamp_of(raw) if t_ns is None else int(t_ns)
+        self.writer.write(self.connections[topic], t, raw)
+        self.counts[topic] += 1
+        return t
+
+    def set_custom(self, key: str, value: str) -> None:
+        self.writer.set_custom_data(key, value)
+
+    def flush(self) -> None:
+        """Close the pending MCAP chunk and flush the file / commit the sqlite3 transaction."""
+        st = getattr(self.writer, "storage", None)
+        if st is None or self.closed:
+            return
+        chunk = getattr(st, "chunk", None)
+        if chunk is not None and hasattr(st, "close_chunk") and chunk.msgs:
+            st.close_chunk()
+        bio = getattr(st, "bio", None)
+        if bio is not None:
+            bio.flush()
+        conn = getattr(st, "conn", None)
+        if conn is not None:
+            conn.commit()
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.writer.close()
+
+    @property
+    def message_count(self) -> int:
+        return sum(self.counts.values())
+
+
+# --- the node --------------------------------------------------------------------------------------
+
+def _d(name: str, ptype: int, text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(name=name, type=ptype, description=text, read_only=True)
+
+
+class RecorderNode(Node):
+    """Subscribes to the simulator's topics and writes them into a bag (module docstring).
+
+    Parameters: ``output`` (bag directory, must not exist), ``storage`` (mcap|sqlite3),
+    ``end_time`` (s; < 0: the scenario's duration; no end: the bag is finished only by
+    :meth:`close`), ``namespaces`` (turbines; empty: the scenario's, else ``wt1``), ``scenario`` +
+    ``overrides`` (optional: where the namespaces and the end come from when not given),
+    ``topics`` (topic keys to record: port names, summary, diagnostics, clock; empty: all),
+    ``flush_period`` (wall s).
+    """
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(services.RECORDER_NODE, **node_kwargs)
+        S, SA, D = (ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_STRING_ARRAY,
+                    ParameterType.PARAMETER_DOUBLE)
+        out = self.declare_parameter("output", "", _d("output", S, "output bag directory (must not exist)")).value
+        storage = self.declare_parameter("storage", "mcap", _d("storage", S, "mcap or sqlite3")).value
+        end = self.declare_parameter("end_time", -1.0, _d("end_time", D, "run end, s (< 0: the scenario's "
+                                                                          "duration)")).value
+        nss = self.declare_parameter("namespaces", Parameter.Type.STRING_ARRAY,
+                                     _d("namespaces", SA, "turbine namespaces (empty: the scenario's)")).value or []
+        scen = self.declare_parameter("scenario", "", _d("scenario", S, "scenario YAML (namespaces, duration), "
+                                                                         "optional")).value
+        ov = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY,
+                                    _d("overrides", SA, "scenario overrides role.param=value")).value or []
+        keys = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY,
+                                      _d("topics", SA, "topic keys to record (empty: all)")).value or []
+        flush = self.declare_parameter("flush_period", 1.0, _d("flush_period", D, "wall s between flushes")).value
+        if not out:
+            raise ValueError("recorder: parameter 'output' (bag directory) is required")
+        if storage not in STORAGES:
+            raise ValueError(f"recorder: storage = {storage!r}; allowed: {', '.join(STORAGES)}")
+        if not flush > 0:
+            raise ValueError(f"recorder: flush_period = {flush!r}; allowed: > 0 s")
+        duration, turbines = None, ()
+        if scen:
+            from dfig_plant.scenario import load_scenario
+
+            sc = load_scenario(scen, tuple(ov))
+            t = int(round(sc.duration_s * 1e9))
+            duration, turbines = (t - t % sc.rates.control_ns) * 1e-9, sc.turbines
+        self.namespaces = tuple(n.strip("/") for n in (nss or turbines or ("wt1",)))
+        end_s = end if end is not None and end >= 0 else duration
+        self.end_ns: int | None = None if end_s is None else int(round(end_s * 1e9))
+        wanted = tuple(keys) or tuple(PORTS) + ("summary", "diagnostics", "clock")
+        for k in wanted:
+            if k not in topics.TOPICS or k in ("horizon", "status"):
+                raise ValueError(f"recorder: unknown topic key {k!r}; allowed: {', '.join(PORTS)}, summary, "
+                                 "diagnostics, clock")
+        self.sink = BagSink(out, storage, custom={
+            "dfig.scenario": str(scen), "dfig.overrides": json.dumps(list(ov)),
+            "dfig.namespaces": ",".join(self.namespaces), "dfig.log_time": "simulation time (header.stamp)",
+            "dfig.end_time_ns": "" if self.end_ns is None else str(self.end_ns)})
+        self.bag_path = str(self.sink.path)
+        # per topic: [key, msgtype, previous stamp, latest stamp, is a port]
+        self.topics: dict[str, list] = {}
+        self._subs = []
+        for ns in self.namespaces:
+            for k in wanted:
+                if k in PORTS or k == "summary":
+                    self._subscribe(topics.topic_name(k, ns), k)
+        for k in ("diagnostics", "clock"):
+            if k in wanted:
+                self._subscribe(topics.topic_name(k), k)
+        self.complete = False
+        self.beyond_end = 0
+        self.late = 0
+        self._status_pub = self.create_publisher(JointState, topics.topic_name("status"), topics.STATUS_QOS)
+        self._status_msg = JointState()
+        self._srv = self.create_service(Trigger, "~/status", self._on_status)
+        self._flush_timer = self.create_timer(float(flush), self.flush)
+        self._status_timer = self.create_timer(STATUS_PERIOD_S, self.publish_status)
+
+    def _subscribe(self, topic: str, key: str) -> None:
+        self.topics[topic] = [key, topics.TOPICS[key].msg_type, -1, -1, key in PORTS]
+        self._subs.append(self.create_subscription(topics.msg_class(key), topic, self._callback(topic),
+                                                   topics.qos(key), raw=True))
+
+    def _offered_qos(self, topic: str, key: str) -> list:
+        seen, out = set(), []
+        try:
+            infos = self.get_publishers_info_by_topic(topic)
+        except Exception:  # noqa: BLE001 - graph query failure only loses the metadata detail
+            infos = []
+        declared = rosbags_qos(topics.qos(key))
+        for info in infos:
+            q = rosbags_qos(info.qos_profile)
+            if (q.reliability, q.durability, q.liveliness) == (declared.reliability, declared.durability,
+                                                                 declared.liveliness):
+                q = declared  # the topic table's profile: same publisher QoS, with history and depth known
+            if q not in seen:
+                seen.add(q)
+                out.append(q)
+        return out or [declared]
+
+    def _callback(self, topic: str):
+        entry = self.topics[topic]
+        sink = self.sink
+        is_port = entry[4]
+
+        def callback(raw: bytes) -> None:
+            if sink.closed:
+                self.late += 1
+                return
+            t = stamp_of(raw)
+            if t > entry[3]:
+                entry[2], entry[3] = entry[3], t
+            if is_port and self.end_ns is not None and t > self.end_ns:
+                self.beyond_end += 1      # progress only: the bag covers [0, end]
+            else:
+                if topic not in sink.connections:
+                    sink.add_topic(topic, entry[1], self._offered_qos(topic, entry[0]))
+                sink.write(topic, raw, t)
+            if is_port and self.end_ns is not None and self._done(entry):
+                self._check_complete()
+
+        return callback
+
+    # --- progress, completion --------------------------------------------------------------------
+    def _done(self, e: list) -> bool:
+        """The topic's last sample up to the end is in: the next one would lie beyond the end."""
+        end = self.end_ns
+        return e[3] >= end or (e[2] >= 0 and 2 * e[3] - e[2] > end)
+
+    def _fed(self) -> list[list]:
+        """Port topics that are fed: sent data or have a publisher."""
+        return [e for topic, e in self.topics.items() if e[4] and (e[3] >= 0 or self.count_publishers(topic) > 0)]
+
+    def progress_ns(self) -> int:
+        """Stamp up to which every fed port topic is recorded (-1 before the first sample)."""
+        if self.complete:
+            return self.end_ns
+        return min((e[3] for e in self._fed()), default=-1)
+
+    def _check_complete(self) -> None:
+        if self.complete:
+            return
+        fed = self._fed()
+        if fed and all(self._done(e) for e in fed):
+            self.complete = True
+            self.sink.set_custom("dfig.complete", "true")
+            self.close()
+            self.get_logger().info(f"bag complete up to t = {self.end_ns * 1e-9:g} s: {self.bag_path} "
+                                   f"({self.sink.message_count} messages)")
+            self.publish_status()
+
+    def status(self) -> dict[str, Any]:
+        return {"bag": self.bag_path, "storage": self.sink.storage, "complete": self.complete,
+                "closed": self.sink.closed, "end_s": None if self.end_ns is None else self.end_ns * 1e-9,
+                "progress_s": max(self.progress_ns(), 0) * 1e-9, "messages": self.sink.message_count,
+                "beyond_end": self.beyond_end, "late": self.late,
+                "topics": {t: {"count": self.sink.counts.get(t, 0), "last_s": e[3] * 1e-9 if e[3] >= 0 else None}
+                           for t, e in self.topics.items()}}
+
+    def _on_status(self, request, response):
+        response.success = self.complete
+        response.message = json.dumps(self.status())
+        return response
+
+    def publish_status(self) -> None:
+        """``/sim/status`` in the lockstep nodes' format (progress; matched publishers per topic)."""
+        matched = {}
+        for s in self._subs:
+            n = s.get_publisher_count()
+            if n:
+                matched[f"sub:{s.topic_name}"] = n
+        t = self.progress_ns()
+        state = "done" if self.complete else ("running" if t >= 0 else "ready")
+        self._status_pub.publish(topics.pack_status(self.get_fully_qualified_name(), max(t, 0), state, matched,
+                                                    self._status_msg))
+
+    def flush(self) -> None:
+        if not self.sink.closed:
+            self.sink.flush()
+
+    def close(self) -> None:
+        """Finish the bag (idempotent): index, summary, ``metadata.yaml``."""
+        if not self.sink.closed:
+            self.sink.set_custom("dfig.messages_beyond_end", str(self.beyond_end))
+            self.sink.close()
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """Spin the recorder; the bag is closed on normal end, Ctrl-C, SIGTERM or external shutdown."""
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.experimental import EventsExecutor
+
+    rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both end the spin
+    node = None
+    rc = 0
+    try:
+        node = RecorderNode()
+        executor = EventsExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, FileExistsError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        rc = 2
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()
