@@ -30,7 +30,7 @@ from dfig_plant.analysis import Run, parse_joint_state, read_bag, signal
 from dfig_plant.analysis.runs import bases_from
 
 rosbags = pytest.importorskip("rosbags")
-from rosbags.rosbag2 import StoragePlugin, Writer  # noqa: E402
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,12 +86,16 @@ def power(t: float, p_final: float) -> float:
     return p_final - (p_final - 0.5) * math.exp(-(t - T_OFF) / TAU_P)
 
 
-def write_bag(path: Path, two_mass: bool, p_final: float, storage=StoragePlugin.MCAP, extra_ns: bool = False) -> Path:
+def write_bag(path: Path, two_mass: bool, p_final: float, storage=StoragePlugin.MCAP, extra_ns: bool = False,
+              compress: bool = False) -> Path:
     mech_names, meas_names = PORTS["mech"].field_names, PORTS["meas"].field_names
     grid_names, summ_names = PORTS["grid"].field_names, ("P_MW", "Q_Mvar", "speed_rpm", "v_grid_pu", "crowbar")
     enc = {k: JsEncoder(n) for k, n in (("mech", mech_names), ("meas", meas_names), ("grid", grid_names),
                                         ("summary", summ_names))}
-    with Writer(path, version=9, storage_plugin=storage) as w:
+    w = Writer(path, version=9, storage_plugin=storage)
+    if compress:  # zstd-compressed MCAP chunks
+        w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    with w:
         c_mech = w.add_connection("/wt1/mech", JS.__msgtype__, typestore=TS)
         c_meas = w.add_connection("/wt1/meas", JS.__msgtype__, typestore=TS)
         c_grid = w.add_connection("/wt1/grid", JS.__msgtype__, typestore=TS)
@@ -222,16 +226,47 @@ def test_read_bag_keeps_messages_with_another_field_layout(tmp_path):
     assert np.isnan(s.field("extra")[:5]).all() and s.field("extra")[5] == 99
 
 
-def test_read_bag_reads_sqlite3_storage_and_a_bare_mcap_file(tmp_path):
-    write_bag(tmp_path / "sq", True, 0.8, storage=StoragePlugin.SQLITE3)
-    run = read_bag(tmp_path / "sq", progress=False).run()
-    assert len(run.series["meas"]) == int(round(T_END / DT))
-    # an interrupted recording has no metadata.yaml: the .mcap file is read with the mcap library
-    pytest.importorskip("mcap")
+def same_runs(a: Run, b: Run) -> bool:
+    return sorted(a.series) == sorted(b.series) and all(
+        np.array_equal(a.series[k].t_ns, b.series[k].t_ns) and a.series[k].names == b.series[k].names
+        and np.array_equal(a.series[k].values, b.series[k].values) for k in a.series)
+
+
+def test_fast_mcap_scan_reads_what_the_rosbags_reader_reads(bags, monkeypatch):
+    fast = read_bag(bags["two_mass"], progress=False)
+    import dfig_plant.analysis.runs as R
+
+    monkeypatch.setattr(R, "_read_mcap_fast", lambda *a, **k: (_ for _ in ()).throw(R._Compressed("forced")))
+    slow = read_bag(bags["two_mass"], progress=False)
+    assert same_runs(fast.run("wt1"), slow.run("wt1")) and same_runs(fast.run("wt2"), slow.run("wt2"))
+    assert fast.other_topics == slow.other_topics and fast.namespaces == slow.namespaces == ("wt1", "wt2")
+    assert fast.run("wt1").diagnostics == slow.run("wt1").diagnostics
+
+
+def test_read_bag_reads_sqlite3_and_compressed_mcap_through_rosbags(tmp_path, bags):
+    ref = read_bag(bags["two_mass"], namespaces=["wt1"], progress=False).run()
+    sq = write_bag(tmp_path / "sq", True, 0.8, storage=StoragePlugin.SQLITE3)
+    assert same_runs(read_bag(sq, progress=False).run(), ref)
+    zs = write_bag(tmp_path / "zs", True, 0.8, compress=True)
+    import dfig_plant.analysis.runs as R
+
+    with pytest.raises(R._Compressed):  # the fast scanner steps aside for compressed chunks
+        R._scan_mcap(next(zs.glob("*.mcap")).read_bytes())
+    assert same_runs(read_bag(zs, progress=False).run(), ref)
+
+
+def test_read_bag_of_an_interrupted_recording_keeps_the_complete_records(tmp_path, capsys):
     mc = write_bag(tmp_path / "mc", True, 0.8)
-    (mc / "metadata.yaml").unlink()
+    (mc / "metadata.yaml").unlink()  # never closed: no metadata
+    f = next(mc.glob("*.mcap"))
+    data = f.read_bytes()
+    f.write_bytes(data[: int(len(data) * 0.6)])  # cut in the middle of a chunk
     run = read_bag(mc, progress=False).run()
-    assert len(run.series["mech"]) == int(round(T_END / DT))
+    n = len(run.series["meas"])
+    assert 0 < n < int(round(T_END / DT)) and np.all(np.diff(run.series["meas"].t_ns) > 0)
+    t, wg = run.get("mech", "w_g")
+    assert np.allclose(wg, [speed(x, True) for x in t], atol=1e-15)
+    assert "interrupted recording" in capsys.readouterr().err
 
 
 def test_derived_signals_convert_units_with_the_bases(bags):

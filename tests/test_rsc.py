@@ -19,8 +19,7 @@ TS = 200e-6
 W_B = 2.0 * math.pi * 50.0
 LM, LS, LR, RR = 2.9, 0.18 + 2.9, 0.16 + 2.9, 0.016  # MACHINE defaults
 SLR = LR - LM * LM / LS  # sigma L_r = 0.3295 pu
-K_R = (575.0 / 2.0 ** 0.5 * 2.0 ** 0.5 / (2.0 / 3.0) ** 0.5 / 575.0) and (1150.0 / 2.0 / ((2.0 / 3.0) ** 0.5 * 575.0)) / (
-    1975.0 / 575.0)  # k_conv / turns_ratio
+K_R = 1150.0 / 2.0 / ((2.0 / 3.0) ** 0.5 * 575.0) / (1975.0 / 575.0)  # k_conv / turns_ratio (RATINGS defaults)
 MEAS = PORTS["meas"].type
 WIND = PORTS["wind"].type(8.0)
 
@@ -176,7 +175,7 @@ def simulate(plant, rsc, n, event=None):
             event(k, plant, rsc)
         m = plant.meas()
         cmd = rsc.output("rsc_cmd", k * RATES.control_ns)
-        rows.append((m.P, m.Q_s, abs(complex(m.i_rd, m.i_rq)), m.i_sq, cmd.m_rd, cmd.m_rq))
+        rows.append((m.P, m.Q_s, abs(complex(m.i_rd, m.i_rq)), m.P_s, cmd.m_rd, cmd.m_rq))
         plant.step(cmd)
         rsc.step(k * RATES.control_ns, {"meas": m, "wind": WIND})
     return np.array(rows)
@@ -250,7 +249,7 @@ def test_lvrt_has_priority_over_active_current_within_the_rotor_current_limit():
     i_m = v / LM + LS / LM * 0.8
     i_a = math.sqrt(rsc.i_r_max ** 2 - i_m ** 2)  # what is left for the active current
     assert rows[-1, 2] == pytest.approx(rsc.i_r_max, rel=1e-3)
-    assert rows[-1, 0] == pytest.approx(v * LM / LS * i_a * plant.w_g, rel=0.05)  # P = w_g v (L_m/L_s) i_a
+    assert rows[-1, 3] == pytest.approx(v * LM / LS * i_a, rel=0.01)  # P_s = v (L_m/L_s) i_a (001 eq. 9)
     assert rsc.diagnostics()["current_limited"] == "1"
 
 
@@ -271,21 +270,35 @@ def test_active_power_has_priority_within_the_current_limit_in_normal_operation(
     assert int(rsc.diagnostics()["steps_current_limited"]) > 1000
 
 
-def test_blocked_converter_outputs_zero_and_restarts_bumplessly_from_the_measured_state():
+def blocked_run(restart_from_measured=True):
     plant = SimpleDfig(1.1)
     rsc, _ = start(plant, 0.5)
-    k_block, k_release = 100, 400
+    if not restart_from_measured:  # the alternative: resume from the integrators held while blocked
+        rsc._restart_from_measured = lambda *args: None
+    kb, kr = 100, 110  # 2 ms blocked: the short-circuited rotor current drifts by ~0.04 pu
 
     def block(k, plant, rsc):
-        plant.blocked = 1.0 if k_block <= k < k_release else 0.0
+        plant.blocked = 1.0 if kb <= k < kr else 0.0
+        x_P.append(rsc.pi_P.x)
 
+    x_P = []
     rows = simulate(plant, rsc, 3000, block)
-    m = rows[:, 4:]
-    assert np.all(m[k_block + 1:k_release + 1] == 0.0)  # one-sample delay of the command
-    # restart: the first command is the steady rotor voltage of the measured currents -> no current jump
+    return rows, kb, kr, x_P
+
+
+def test_blocked_converter_outputs_zero_and_restarts_bumplessly_from_the_measured_state():
+    rows, kb, kr, x_P = blocked_run()
+    assert np.all(rows[kb + 1:kr + 1, 4:] == 0.0)  # zero command (one-sample delay)
+    assert x_P[kb + 1] == x_P[kr]  # integrators held while blocked
     di = np.abs(np.diff(rows[:, 2]))
-    assert di[k_release:k_release + 20].max() < 5.0 * di[k_release + 100:k_release + 200].max() + 1e-3
-    assert rows[-1, 0] == pytest.approx(0.5, abs=1e-3)  # and P is back at its reference
+    drift = di[kb + 1:kr].max()  # |i_r| change per sample while blocked
+    # restart: the first command is the steady rotor voltage of the measured currents, so the current
+    # stays where it is and returns at the P-loop rate; resuming from the held integrators pulls it
+    # back at the current-loop rate
+    assert di[kr + 1:kr + 6].max() < 0.5 * drift
+    rows_naive, *_ = blocked_run(restart_from_measured=False)
+    assert np.abs(np.diff(rows_naive[:, 2]))[kr + 1:kr + 6].max() > 2.0 * drift
+    assert rows[-1, 0] == pytest.approx(0.5, abs=1e-3)  # and P returns to its reference
 
 
 def test_modulation_limit_is_reported_in_diagnostics():

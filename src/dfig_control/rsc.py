@@ -11,7 +11,8 @@ Per control sample (measurements sampled at ``t_k``, command output from ``t_{k+
 
 1. P* from :class:`dfig_control.mppt.PowerReference`; Q* = ``Q_ref`` (stator reactive power).
 2. Outer PIs (001 eq. 9, generator convention, ``G = L_m / L_s`` at |v| = 1, w = 1): the *active*
-   rotor current ``i_a = PI_P(P* - P)`` (``P_s = |v| G i_a``; total ``P ~ w_g P_s``) and the
+   rotor current ``i_a = PI_P((P* - P) / w_g)`` (``P_s = |v| G i_a``; the total ``P = P_s + P_r ~
+   w_g P_s`` since the rotor passes ``-s P_s`` on; dividing by ``w_g`` schedules the gain) and the
    *magnetising* rotor current ``i_m = |v| / (w L_m) + PI_Q(Q* - Q_s)`` (``Q_s = |v| G (i_m - |v| /
    (w L_m))``, the feed-forward being the no-load magnetising current of 001 eq. 9's first term).
    In the voltage frame ``i_r* = i_a - j i_m``; in the flux frame ``i_r* = i_m + j i_a``.
@@ -56,6 +57,7 @@ from .pll import PLL_PARAMS, Pll, check_pll_params
 
 ROLE = "rsc_controller"
 V_DC_MIN = 0.05  # pu: floor of the measured DC voltage in m = v / (v_dc k)
+W_G_MIN = 0.5  # pu: floor of the speed in the P-loop gain schedule
 
 MODEL_PARAM = Param("model", "full", "-", "plant model detail: full order, simplified model I or II (000 section 3)",
                     choices=("full", "simplified_1", "simplified_2"), source="000 sections 2-3")
@@ -173,7 +175,7 @@ class RscController:
         th, c, s, i_rd, i_rq, i_sd, i_sq = th_vals
         i_a, i_m = self._active_magnetising(i_rd, i_rq)
         i_a = min(max(i_a, -self.i_r_max), self.i_r_max)
-        self.pi_P.x = i_a - self.pi_P.kp * (P_star - meas.P)
+        self.pi_P.x = i_a - self.pi_P.kp * (P_star - meas.P) / max(meas.w_g, W_G_MIN)
         self.pi_Q.x = (i_m - self._i_mag(v_mag, w)) - self.pi_Q.kp * (self.Q_ref - meas.Q_s)
         w_slip = w - meas.w_g
         psi_rd = self.Lr * i_rd + self.Lm * i_sd
@@ -240,7 +242,7 @@ class RscController:
             cmd = self._steady_command(meas, fv, w, P0)
         ref_d, ref_q = to_frame(cmd.i_rd_ref, cmd.i_rq_ref, c, s)
         i_a0, i_m0 = self._active_magnetising(ref_d, ref_q)
-        self.pi_P.x = i_a0 - self.pi_P.kp * (P0 - meas.P)
+        self.pi_P.x = i_a0 - self.pi_P.kp * (P0 - meas.P) / max(meas.w_g, W_G_MIN)
         self.pi_Q.x = (i_m0 - self._i_mag(v_mag, w)) - self.pi_Q.kp * (self.Q_ref - meas.Q_s)
         v_dc = max(meas.v_dc, V_DC_MIN)
         m_d, m_q = to_frame(cmd.m_rd, cmd.m_rq, c, s)
@@ -285,16 +287,17 @@ class RscController:
         i_max = self.i_r_max
         i_mag = self._i_mag(v_mag, w)
         i_inj = self.lvrt.update(v_mag)
+        w_gain = max(meas.w_g, W_G_MIN)  # P = w_g P_s: scheduled so that the P loop is speed-independent
         if self.lvrt.active:  # reactive priority, Q loop held
             self.n_lvrt += 1
             i_m = i_mag + (self.Ls / self.Lm) * i_inj
             i_lim_m = min(abs(i_m), i_max)
             i_m = math.copysign(i_lim_m, i_m)
             lim_a = math.sqrt(max(i_max * i_max - i_m * i_m, 0.0))
-            i_a = self.pi_P.update(P_star - meas.P, -lim_a, lim_a)
+            i_a = self.pi_P.update((P_star - meas.P) / w_gain, -lim_a, lim_a)
             self.i_limited = self.pi_P.saturated or i_lim_m < abs(i_mag + (self.Ls / self.Lm) * i_inj)
         else:  # active priority
-            i_a = self.pi_P.update(P_star - meas.P)
+            i_a = self.pi_P.update((P_star - meas.P) / w_gain)
             lim_m = math.sqrt(max(i_max * i_max - i_a * i_a, 0.0))
             i_m = i_mag + self.pi_Q.update(self.Q_ref - meas.Q_s, -lim_m - i_mag, lim_m - i_mag)
             self.i_limited = self.pi_P.saturated or self.pi_Q.saturated

@@ -12,10 +12,16 @@ with ``|m| <= m_max`` applied to the commands (:func:`limit_modulation`).
   ``m`` in the converter's own frame (stator frame for the GSC, rotor frame via the slip angle for the
   RSC) plus the min-max zero-sequence injection ``r0 = -(max + min)/2`` (equivalent to SVPWM,
   linear up to ``|m| = 2/sqrt(3)``), compared with a triangular carrier in [-1, 1] at
-  ``carrier_frequency``. The leg is at ``+v_dc/2`` while the reference is above the carrier. The fine
-  step divides the carrier half period, so the carrier is linear within a step and the fraction of the
-  step the leg is high is analytic (:func:`pwm_vector`): "interpolated switching", the exact
-  volt-second of every pulse, which makes 20 us and 2 us agree.
+  ``carrier_frequency``; the leg is at ``+v_dc/2`` while the reference is above the carrier.
+  Symmetric regular sampling, as in a DSP modulator: the references are updated at every carrier
+  peak and valley and held over the half period, taking the command's angle at the middle of that
+  half period (so the volt-seconds of every half period equal the command; the fundamental differs
+  from ``m`` by O((w T_c/2)^2) ~ 1e-4, and there is no DC or sub-carrier component - natural
+  sampling of the kinked min-max reference would put a DC offset of ~3e-4 pu on the converter at
+  an even carrier/grid frequency ratio such as 2500/50). The fine step divides the carrier half
+  period, so the carrier is linear within a step and the fraction of the step the leg is high is
+  analytic (:func:`pwm_vector`): "interpolated switching", the exact volt-seconds of every pulse,
+  which makes 20 us and 2 us agree.
 
 GSC choke (000 eq. 5, 001 eq. 4), motor convention (current from the grid into the GSC)::
 

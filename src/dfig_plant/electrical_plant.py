@@ -187,8 +187,6 @@ class MachineConverterPlant:
         kp[K.K_CHEN] = 1.0 if p.chopper_enabled else 0.0
         kp[K.K_NHALF] = float(self.n_half)
         kp[K.K_PSI_MAX], kp[K.K_IG_MAX], kp[K.K_VDC_HI] = PSI_MAX, I_G_MAX, V_DC_HI
-        x_h = 0.5 * bases.w * self.n_half * self.h   # half the angle turned in a carrier half period
-        kp[K.K_ZOH_G] = x_h / math.sin(x_h)
         self._kp = kp
         self._x = np.zeros(N_X)
         self._x[K.X_VDC] = 1.0

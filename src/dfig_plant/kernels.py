@@ -34,8 +34,8 @@ N_X = 13
 # parameter vector p
 (K_RS, K_RR, K_LS, K_LR, K_LM, K_D, K_LST, K_KR, K_RG, K_LG, K_RL, K_XL, K_KG, K_KRC, K_TAU, K_RCB,
  K_ITHR, K_VDCMAX, K_CHON, K_CHOFF, K_CHR, K_WB, K_ORDER, K_DCDYN, K_SWITCH, K_CBEN, K_CHEN, K_NHALF,
- K_PSI_MAX, K_IG_MAX, K_VDC_HI, K_ZOH_G) = range(32)
-N_K = 32
+ K_PSI_MAX, K_IG_MAX, K_VDC_HI) = range(31)
+N_K = 31
 
 # input vector u (held over the period)
 (U_VPOS, U_PHASE, U_FREQ, U_VNEG, U_PHINEG, U_WG, U_MRD, U_MRQ, U_MGD, U_MGQ, U_THS0, U_K0) = range(12)
@@ -125,8 +125,6 @@ def integrate_period(x, p, u, n_steps, h, meas):
     th_s0 = u[U_THS0]
     fifth = p[K_ORDER] == 5.0
     w_sl = (1.0 - w_g) * w_b
-    x_h = 0.5 * w_sl * n_half * h   # half the angle the rotor frame turns in a carrier half period
-    zoh_r = x_h / math.sin(x_h) if abs(x_h) > 1e-9 else 1.0
     two_pi = 2.0 * math.pi
     acc_te = 0.0
     acc_p = 0.0
@@ -139,19 +137,19 @@ def integrate_period(x, p, u, n_steps, h, meas):
         v_th = thevenin_voltage(v_pos, u[U_PHASE] + dfreq * t_mid, v_neg, phi_neg, th_mid)
         if switching:
             # symmetric regular sampling: each leg reference is held over the carrier half period and
-            # equals the command at the half period's middle (1/sinc: the staircase's fundamental is m)
+            # equals the command (in the converter's frame) at the half period's middle
             c_lo = carrier_low(k_car, n_half)
             dt_ref = (0.5 * n_half - (k_car % n_half)) * h
             rot_s = complex(math.cos(th_mid), math.sin(th_mid))
             a_ref = th_s0 + w_b * (j * h + dt_ref)
-            m_g = pwm_vector(m_g_cmd * (p[K_ZOH_G] * complex(math.cos(a_ref), math.sin(a_ref))), c_lo,
+            m_g = pwm_vector(m_g_cmd * complex(math.cos(a_ref), math.sin(a_ref)), c_lo,
                              inv_w) * rot_s.conjugate()
             if crowbar:
                 m_r = 0j
             else:
                 rot_r = complex(math.cos(th_sl + w_sl * 0.5 * h), math.sin(th_sl + w_sl * 0.5 * h))
                 a_ref = th_sl + w_sl * dt_ref
-                m_r = pwm_vector(m_r_cmd * (zoh_r * complex(math.cos(a_ref), math.sin(a_ref))), c_lo,
+                m_r = pwm_vector(m_r_cmd * complex(math.cos(a_ref), math.sin(a_ref)), c_lo,
                                  inv_w) * rot_r.conjugate()
             k_car += 1
             if k_car >= 2 * n_half:

@@ -12,6 +12,8 @@ one layout, the one ``--params-file`` takes::
         faults: ["balanced_dip at=10.0 residual=0.2 duration=0.625"]
         initial.speed: 1.2    # optional, pu: start at this speed (001: constant mechanical torque)
         initial.power: 0.9    # optional, pu: and at this electrical power (else from the MPT curve)
+        models: [full, simplified_1, simplified_2]   # optional: models the validation suite runs
+        variants: ["one_mass: drivetrain.shaft=one_mass"]  # optional: "label: role.param=value ..."
     /**:                      # every node: ratings, machine data, model choice, rates
       ros__parameters:
         model: full
@@ -30,6 +32,7 @@ declarations by :mod:`dfig_plant.assembly`.
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -59,7 +62,7 @@ DEFAULT_RATES = {
 SCENARIO_KEYS = {
     "name": str, "description": str, "turbine": str, "duration": float, "turbines": int, "faults": list,
     "realtime": bool, "initial.speed": float, "initial.power": float,
-    "initial.wind": float,
+    "initial.wind": float, "variants": list, "models": list,
 }
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
@@ -87,6 +90,8 @@ class Scenario:
     initial_speed: float | None = None
     initial_wind: float | None = None
     initial_power: float | None = None
+    variants: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    models: tuple[str, ...] = ()
     overrides: tuple[str, ...] = field(default=())
 
     def role_params(self, role: str) -> dict[str, Any]:
@@ -96,6 +101,18 @@ class Scenario:
         return load_scenario(self.path, tuple(self.overrides) + tuple(overrides))
 
 
+_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
+
+
+def _number(v: Any) -> Any:
+    """YAML 1.1 reads ``1e-3`` (no dot) as a string; ROS reads it as a double: do as ROS does."""
+    if isinstance(v, str) and _FLOAT.match(v.strip()):
+        return float(v)
+    if isinstance(v, list):
+        return [_number(x) for x in v]
+    return v
+
+
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for k, v in d.items():
@@ -103,7 +120,7 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
         if isinstance(v, Mapping):
             out.update(_flatten(v, key + "."))
         else:
-            out[key] = v
+            out[key] = _number(v)
     return out
 
 
@@ -161,7 +178,21 @@ def parse_override(text: str) -> tuple[str, str, Any]:
         value = yaml.safe_load(raw)
     except yaml.YAMLError:
         value = raw
-    return section, param, value
+    return section, param, _number(value)
+
+
+def _variants(path: Path, items: list) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """``["label: role.p=v role.q=w", ...]`` -> ((label, (override, ...)), ...)."""
+    out = []
+    for item in items:
+        if not isinstance(item, str) or ":" not in item:
+            raise ScenarioError(f"{path}: scenario.variants entry {item!r}: expected 'label: role.param=value ...'")
+        label, _, rest = item.partition(":")
+        overrides = tuple(rest.split())
+        for o in overrides:
+            parse_override(o)
+        out.append((label.strip(), overrides))
+    return tuple(out)
 
 
 def load_scenario(path: str | Path, overrides: Iterable[str] = (), model: str | None = None,
@@ -209,6 +240,9 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), model: str | 
     n = int(scen.get("turbines", 1))
     if not 1 <= n <= 100:
         raise ScenarioError(f"scenario.turbines = {n}: allowed 1..100")
+    for m in scen.get("models", []):
+        if m not in MODELS:
+            raise ParameterError(f"{path}: scenario.models entry {m!r}: allowed: {', '.join(MODELS)}")
     faults = scen.get("faults", []) or []
     if not all(isinstance(f, str) for f in faults):
         raise ScenarioError(f"scenario.faults must be a list of fault spec strings, got {faults!r}")
@@ -228,7 +262,8 @@ def load_scenario(path: str | Path, overrides: Iterable[str] = (), model: str | 
         rates=rates, params=params, global_params=dict(glob), faults=tuple(faults),
         turbines=tuple(f"wt{i + 1}" for i in range(n)), realtime=bool(scen.get("realtime", False)),
         initial_speed=scen.get("initial.speed"), initial_wind=scen.get("initial.wind"),
-        initial_power=scen.get("initial.power"), overrides=overrides)
+        initial_power=scen.get("initial.power"), variants=_variants(path, scen.get("variants", [])),
+        models=tuple(scen.get("models", [])), overrides=overrides)
 
 
 def scenario_from_dict(data: Mapping[str, Mapping[str, Any]], tmp_dir: str | Path, name: str = "inline",

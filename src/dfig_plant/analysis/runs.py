@@ -10,7 +10,11 @@ topics of other types and unknown port names are kept as generic series or ignor
 error. JointState payloads are decoded from their CDR bytes directly: messages of one topic share
 one byte layout (same names, same frame id), so a whole chunk is converted with one numpy view
 instead of one Python deserialisation per message. A bag without ``metadata.yaml`` (an
-interrupted recording) is read with the ``mcap`` library when that is installed.
+interrupted recording) is still read. Uncompressed MCAP files (what ``rosbags`` writes unless
+asked to compress) are scanned directly - records are ``opcode, length, content`` - and each
+topic's payloads gathered with numpy fancy indexing: about ten times faster than iterating
+rosbags' reader; sqlite3 bags and compressed MCAP go through ``rosbags`` (or the ``mcap``
+library for a bare compressed file).
 
 :func:`signal` computes the quantities of the papers' figures from a run (000 Figs. 6-7: wind,
 pitch, Cp, speed, P, Q, currents, DC voltage; 001 Figs. 7-9: P, Q, speed, torsional torque; 002
@@ -202,13 +206,45 @@ class _TopicAccumulator:
     def flush(self) -> None:
         if not self.pending or self.template is None:
             return
-        L, _, off, m, e, _ = self.template
-        arr = np.frombuffer(b"".join(self.pending), dtype=np.uint8).reshape(-1, L)
+        arr = np.frombuffer(b"".join(self.pending), dtype=np.uint8).reshape(-1, self.template[0])
+        self.pending = []
+        self._add_rows(arr)
+
+    def _add_rows(self, arr: np.ndarray) -> None:
+        """Rows of equal-layout messages (N x length uint8) -> stamps and values in one view each."""
+        L, _, off, m, e, _ = self.template  # type: ignore[misc]
         sec = arr[:, 4:8].copy().view(e + "i4").ravel().astype(np.int64)
         nsec = arr[:, 8:12].copy().view(e + "u4").ravel().astype(np.int64)
         self.t_parts.append(sec * 1_000_000_000 + nsec)
         self.v_parts.append(arr[:, off:off + 8 * m].copy().view(e + "f8").reshape(-1, m).astype(float))
-        self.pending = []
+
+    def add_many(self, buf: np.ndarray, offsets: np.ndarray, lengths: np.ndarray) -> None:
+        """Messages given as positions in one byte buffer (the MCAP fast path): the messages of the
+        template's length and header are gathered with fancy indexing, chunk by chunk; the rest one by one."""
+        if offsets.size == 0:
+            return
+        if self.template is None:
+            for o, n in zip(offsets, lengths):
+                self.add(buf[o:o + n].tobytes())
+                if self.template is not None:
+                    break
+            if self.template is None:
+                return
+            done = np.searchsorted(offsets, o, side="right")  # the messages up to the first decodable one
+            offsets, lengths = offsets[done:], lengths[done:]
+        L, head, off, _, _, _ = self.template
+        hv = np.frombuffer(head, dtype=np.uint8)
+        same = lengths == L
+        cols = np.arange(L)
+        idx_same = offsets[same]
+        for a in range(0, idx_same.size, _CHUNK):
+            rows = buf[idx_same[a:a + _CHUNK, None] + cols]
+            ok = np.all(rows[:, 12:off] == hv, axis=1)
+            self._add_rows(rows[ok])
+            for r in rows[~ok]:
+                self.add(r.tobytes())  # same length, other names: decoded one by one
+        for o, n in zip(offsets[~same], lengths[~same]):
+            self.add(buf[o:o + n].tobytes())
 
     def series(self) -> Series | None:
         self.flush()
@@ -254,6 +290,111 @@ def _progress_printer(label: str) -> Callable[[int, int], None]:
                   file=sys.stderr, flush=True)
 
     return report
+
+
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_U16, _U32, _U64 = struct.Struct("<H"), struct.Struct("<I"), struct.Struct("<Q")
+
+
+class _Compressed(Exception):
+    """An MCAP chunk is compressed: the fast scanner gives way to rosbags / mcap."""
+
+
+def _scan_mcap(buf: bytes, want_cids: Callable[[int, str, str], bool] | None = None):
+    """Scan an uncompressed MCAP file: schemas, channels and per-channel message payload positions.
+
+    MCAP records are ``opcode u8, length u64, content``; chunks (0x06) hold records themselves.
+    Returns ``(channels {id: (topic, schema name)}, {id: (offsets, lengths)}, complete)``;
+    ``complete`` is False for a file cut short (an interrupted recording: what was read is kept).
+    Raises :class:`_Compressed` for a compressed chunk.
+    """
+    schemas: dict[int, str] = {}
+    channels: dict[int, tuple[str, str]] = {}
+    pos: dict[int, tuple[list[int], list[int]]] = {}
+
+    def string(p: int) -> tuple[str, int]:
+        (n,) = _U32.unpack_from(buf, p)
+        return buf[p + 4:p + 4 + n].decode("utf-8", "replace"), p + 4 + n
+
+    def records(p: int, end: int) -> bool:
+        u64 = _U64.unpack_from
+        u16 = _U16.unpack_from
+        while p + 9 <= end:
+            op = buf[p]
+            (n,) = u64(buf, p + 1)
+            c = p + 9
+            q = c + n
+            if q > end:
+                return False
+            if op == 0x05:  # message: channel u16, sequence u32, log_time u64, publish_time u64, data
+                (cid,) = u16(buf, c)
+                lst = pos.get(cid)
+                if lst is not None:
+                    lst[0].append(c + 22)
+                    lst[1].append(n - 22)
+            elif op == 0x06:  # chunk: start u64, end u64, size u64, crc u32, compression str, records (u64 len)
+                comp, r = string(c + 28)
+                if comp:
+                    raise _Compressed(comp)
+                (rn,) = u64(buf, r)
+                if not records(r + 8, min(r + 8 + rn, q)):
+                    return False
+            elif op == 0x03:  # schema: id u16, name str, ...
+                (sid,) = u16(buf, c)
+                schemas[sid] = string(c + 2)[0]
+            elif op == 0x04:  # channel: id u16, schema id u16, topic str, ...
+                (cid,) = u16(buf, c)
+                (sid,) = u16(buf, c + 2)
+                topic = string(c + 4)[0]
+                channels[cid] = (topic, schemas.get(sid, ""))
+                if cid not in pos and (want_cids is None or want_cids(cid, topic, schemas.get(sid, ""))):
+                    pos[cid] = ([], [])
+            elif op == 0x0F:  # data end: the summary section follows
+                return True
+            p = q
+        return p == end
+
+    if buf[:8] != _MCAP_MAGIC:
+        raise ValueError("not an MCAP file (bad magic)")
+    complete = records(8, len(buf))
+    out = {cid: (np.asarray(o, dtype=np.int64), np.asarray(n, dtype=np.int64)) for cid, (o, n) in pos.items()}
+    return channels, out, complete
+
+
+def _read_mcap_fast(files: list[Path], want: set[str] | None, acc: dict[str, "_TopicAccumulator"],
+                    diag_raw: list[bytes], progress: bool = False) -> set[tuple[str, str]]:
+    """Read uncompressed MCAP files straight into the accumulators; returns every (topic, msgtype)."""
+    topics: set[tuple[str, str]] = set()
+    for f in files:
+        size = f.stat().st_size
+        if progress and size > 100e6:  # ~1 s per 100 MB
+            print(f"reading {f.name} ({size / 1e6:.0f} MB) ...", file=sys.stderr, flush=True)
+        buf = f.read_bytes()
+        channels, pos, complete = _scan_mcap(buf, lambda cid, t, m: _wanted(t, m, want))
+        if not complete:
+            print(f"warning: {f}: file ends inside a record (interrupted recording?); read what is complete",
+                  file=sys.stderr)
+        arr = np.frombuffer(buf, dtype=np.uint8)
+        topics |= set(channels.values())
+        for cid, (offs, lens) in pos.items():
+            topic, msgtype = channels[cid]
+            if msgtype == JOINT_STATE:
+                acc.setdefault(topic, _TopicAccumulator()).add_many(arr, offs, lens)
+            elif msgtype == DIAGNOSTIC_ARRAY:
+                diag_raw.extend(buf[o:o + n] for o, n in zip(offs.tolist(), lens.tolist()))
+    return topics
+
+
+def _custom_data(bagdir: Path) -> dict[str, str]:
+    """``custom_data`` of a rosbag2 ``metadata.yaml`` (empty if absent or unreadable)."""
+    try:
+        import yaml
+
+        meta = yaml.safe_load((bagdir / "metadata.yaml").read_text())
+        cd = meta["rosbag2_bagfile_information"].get("custom_data") or {}
+        return {str(k): str(v) for k, v in cd.items()}
+    except Exception:
+        return {}
 
 
 def _wanted(topic: str, msgtype: str, want: set[str] | None) -> bool:
@@ -334,15 +475,29 @@ def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress
         raise BagReadError(f"{path}: no such bag; allowed: a rosbag2 bag directory or an .mcap file")
     want = None if namespaces is None else {n.strip("/") for n in namespaces}
     bagdir = path.parent if path.is_file() else path
-    if (bagdir / "metadata.yaml").exists():
-        try:
-            msgs, total, custom, topics = _iter_rosbags(bagdir, want)
-        except Exception as exc:  # rosbags' own error classes; re-raised with the path
-            raise BagReadError(f"{path}: cannot open bag: {exc}") from exc
-    else:
-        msgs, total, custom, topics = _iter_mcap(path, want)
+    has_meta = (bagdir / "metadata.yaml").exists()
     acc: dict[str, _TopicAccumulator] = {}
     diag_raw: list[Any] = []
+    mcaps = [path] if path.is_file() and path.suffix == ".mcap" else sorted(bagdir.glob("*.mcap"))
+    topics: Any = None
+    if mcaps:  # fast path: uncompressed MCAP (what rosbags writes by default) scanned directly
+        try:
+            topics = _read_mcap_fast(mcaps, want, acc, diag_raw, progress)
+            custom = _custom_data(bagdir) if has_meta else {}
+            msgs: Iterable[tuple[str, str, Any]] = ()
+            total = 0
+        except (_Compressed, ValueError, struct.error):
+            acc.clear()
+            diag_raw.clear()
+            topics = None
+    if topics is None:
+        if has_meta:
+            try:
+                msgs, total, custom, topics = _iter_rosbags(bagdir, want)
+            except Exception as exc:  # rosbags' own error classes; re-raised with the path
+                raise BagReadError(f"{path}: cannot open bag: {exc}") from exc
+        else:
+            msgs, total, custom, topics = _iter_mcap(path, want)
     report = _progress_printer(f"reading {path.name}") if progress else None
     done = 0
     for topic, msgtype, raw in msgs:
@@ -356,7 +511,7 @@ def read_bag(path: str | Path, namespaces: Iterable[str] | None = None, progress
             a.add(raw)
         elif msgtype == DIAGNOSTIC_ARRAY:
             diag_raw.append(bytes(raw))
-    if report and done >= 20000:
+    if report and done >= 20000 and done % 20000:
         report(done, done)
     runs: dict[str, Run] = {}
     for topic, a in acc.items():

@@ -1,0 +1,23 @@
+# Paper 002 section III-A, Fig. 5: constant wind speed vs constant wind power vs constant mechanical
+# torque under a three-phase short circuit close to the DFIG (operating near rated, pitch active).
+scenario:
+  ros__parameters:
+    name: 002_mechanical_input
+    description: "002 Fig. 5: constant wind speed / wind power / mechanical torque, 3-phase fault"
+    turbine: dfig_1p5mw
+    duration: 6.0
+    models: [simplified_1]
+    variants: ["constant_wind: drivetrain.torque_mode=aero",
+               "constant_power: drivetrain.torque_mode=constant_power drivetrain.mech_from_op=true",
+               "constant_torque: drivetrain.torque_mode=constant_torque drivetrain.mech_from_op=true"]
+    faults: ["balanced_dip at=1.0 residual=0.2 duration=0.3"]   # [chosen: 002 gives no depth/duration for Fig. 5; as Fig. 6]
+/**:
+  ros__parameters:
+    model: simplified_1
+wind_source:
+  ros__parameters:
+    profile: constant
+    v_mean: 12.0             # m/s [002 section III-A: rated operation, pitch active to hold 1.2 pu]
+electrical_plant:
+  ros__parameters:
+    crowbar_enabled: false   # [chosen: isolate the mechanical-input effect]
