@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from dfig_plant.analysis.report import add_cli_options, analyse_run, format_run_table, options_from_cli
-from dfig_plant.analysis.runs import BagReadError, bases_from, read_bag
+from dfig_plant.analysis.runs import BagReadError, bases_from, ratings_from_scenario, read_bag
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,7 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, BagReadError) as exc:
         print(f"analyse_bag: {exc}", file=sys.stderr)
         return 2
-    result = {"bag": str(Path(args.bag)), "bases": bases._asdict(), "other_topics": data.other_topics,
+    src = ratings_from_scenario(data.custom_data)[1] or "RATINGS defaults"
+    result = {"bag": str(Path(args.bag)), "bases": bases._asdict(),
+              "bases_source": src + (" + --rating" if ratings else ""), "other_topics": data.other_topics,
               "turbines": {}, "figures": []}
     for run in runs:
         m = analyse_run(run, bases, opts)

@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from dfig_plant.analysis.report import add_cli_options, analyse_run, compare, format_comparison, options_from_cli
-from dfig_plant.analysis.runs import BagReadError, bases_from, read_bag
+from dfig_plant.analysis.runs import BagReadError, bases_from, ratings_from_scenario, read_bag
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -272,11 +272,13 @@ def test_read_bag_of_an_interrupted_recording_keeps_the_complete_records(tmp_pat
 def test_derived_signals_convert_units_with_the_bases(bags):
     run = read_bag(bags["two_mass"], progress=False).run("wt1")
     p = signal(run, "P", B)
-    assert p.source == "summary.P_MW" and p.unit == "MW"
+    assert p.source == "meas.P" and p.unit == "MW"  # ports first: complete and at their own rate
+    assert p.y[-1] == pytest.approx(power(p.t[-1], 0.8) * B.S / 1e6, rel=1e-12)
     ig = signal(run, "i_grid_kA", B)
     assert ig.y[-1] == pytest.approx(power(ig.t[-1], 0.8) * B.I / math.sqrt(2) / 1e3, rel=1e-12)
     only_summary = Run("x", {"summary": run.series["summary"]})
     assert signal(only_summary, "speed", B).y[0] == pytest.approx(1.2, rel=1e-12)  # from rpm
+    assert signal(only_summary, "P", B).source == "summary.P_MW"  # the summary as fallback
     assert signal(only_summary, "T_shaft", B) is None
 
 
@@ -327,11 +329,12 @@ def test_analyse_bag_reports_steady_values_settling_and_energy(analysed):
     assert p["settling"]["time_s"] == pytest.approx(T_OFF + TAU_P * math.log(25.0) - T_ON, abs=2e-3)
     ig = wt1["signals"]["i_grid_kA"]
     assert ig["steady"] == pytest.approx(0.8 * B.I / math.sqrt(2) / 1e3, rel=1e-9)
-    t_last = T_END - 10 * DT  # last summary sample
+    t_last = T_END - DT  # last meas sample
     exact_pu_s = 0.5 * T_ON + 0.2 * (T_OFF - T_ON) + 0.8 * (t_last - T_OFF) - 0.3 * TAU_P * (
         1 - math.exp(-(t_last - T_OFF) / TAU_P))
-    # trapezoid over 10 ms summary samples across the two jumps: error <= 0.01 s x (0.3 + 0.3) / 2
-    assert wt1["energy"]["MJ"] == pytest.approx(exact_pu_s * mw, abs=0.01 * 0.6 / 2 * mw)
+    # trapezoid over 1 ms samples across the two jumps (0.3 pu each): error <= 1 ms x (0.3 + 0.3) / 2
+    assert wt1["energy"]["MJ"] == pytest.approx(exact_pu_s * mw, abs=DT * 0.6 / 2 * mw)
+    assert wt1["energy"]["source"] == "meas.P"
     assert wt1["energy"]["kWh"] == pytest.approx(wt1["energy"]["MJ"] / 3.6)
 
 
@@ -413,3 +416,16 @@ def test_compare_runs_of_one_bag_compares_its_turbines_and_needs_two_runs(bags, 
     assert main([str(bags["one_mass"])]) == 2 and "allowed: at least two" in capsys.readouterr().err
     assert main([str(bags["one_mass"]), str(bags["two_mass"]), "--labels", "a"]) == 2
     assert "1 labels for 2 runs" in capsys.readouterr().err
+
+
+def test_bases_follow_the_recorded_scenario_then_the_overrides():
+    scen = ROOT / "config" / "scenarios" / "001_dip_40pct_w12.yaml"
+    if not scen.exists():
+        pytest.skip("scenario suite not present")
+    from dfig_plant.scenario import load_scenario
+
+    p = load_scenario(scen).role_params("electrical_plant")
+    b = bases_from(custom_data={"dfig.scenario": str(scen), "dfig.overrides": "[]"})
+    assert b.S == pytest.approx(p["S_rated"]) and b.V == pytest.approx(math.sqrt(2 / 3) * p["V_rated"])
+    assert bases_from({"S_rated": 2e6}, {"dfig.scenario": str(scen)}).S == 2e6
+    assert bases_from(custom_data={"dfig.scenario": "/nonexistent.yaml"}).S == B.S  # moved: defaults (warned)

@@ -25,7 +25,7 @@ import numpy as np
 from dfig_msgs_py.ports import PORTS, Rates
 
 from .core.component import Component
-from .core.errors import ParameterError
+from .core.errors import ParameterError, SimulationDiverged
 
 
 class Series(NamedTuple):
@@ -175,12 +175,20 @@ class ProgressBar:
 
 def run(components: Mapping[str, Component], rates: Rates, duration_s: float, record: bool = True,
         progress: bool = False, record_ports: tuple[str, ...] | None = None) -> Trajectory:
-    """Run the components for ``duration_s`` through the lockstep schedule; return the port samples."""
+    """Run the components for ``duration_s`` through the lockstep schedule; return the port samples.
+
+    A :class:`SimulationDiverged` raised by a component propagates with the samples recorded up to
+    that point attached as ``exc.trajectory``.
+    """
     runner = Runner(components, rates, record=record, record_ports=record_ports)
     t_end = int(round(duration_s * 1e9))
     t_end -= t_end % rates.control_ns
     bar = ProgressBar(t_end) if progress else None
-    runner.run_until(t_end, progress=bar, progress_every_ns=max(rates.slow_ns, t_end // 200))
+    try:
+        runner.run_until(t_end, progress=bar, progress_every_ns=max(rates.slow_ns, t_end // 200))
+    except SimulationDiverged as exc:
+        exc.trajectory = runner.trajectory()  # everything computed before the blow-up
+        raise
     if bar is not None:
         bar(t_end)
         bar.close()

@@ -148,7 +148,12 @@ def signal_metrics(t: np.ndarray, y: np.ndarray, key: str, opts: Options, t_even
         return {}
     w = opts.steady_window_s
     pre = (t >= t_event - w) & (t < t_event)
-    initial = float(np.mean(y[pre])) if np.any(pre) else float(y[0])
+    if np.any(pre):
+        initial: float | None = float(np.mean(y[pre]))
+    elif t[0] <= t_event:  # sparse samples: the last one at or before the event
+        initial = float(y[t <= t_event][-1])
+    else:  # the record of this signal starts after the event: no pre-event value
+        initial = None
     ex = M.extrema(t, y)
     res: dict[str, Any] = {
         "initial": initial,
@@ -156,7 +161,7 @@ def signal_metrics(t: np.ndarray, y: np.ndarray, key: str, opts: Options, t_even
         "min": ex.min, "t_min": ex.t_min, "max": ex.max, "t_max": ex.t_max,
     }
     if np.count_nonzero(t >= t_event) >= 1:
-        pk = M.peak(t, y, t_event, None, reference=initial, kind="abs")
+        pk = M.peak(t, y, t_event, None, reference=initial, kind="abs")  # reference None: first sample
         res["peak"] = {"value": pk.value, "time": pk.time, "deviation": pk.deviation}
         ea = M.extrema(t, y, t_event, None)
         res["after_event"] = {"max": ea.max, "t_max": ea.t_max, "min": ea.min, "t_min": ea.t_min}

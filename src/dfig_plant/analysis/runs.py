@@ -19,7 +19,8 @@ library for a bare compressed file).
 :func:`signal` computes the quantities of the papers' figures from a run (000 Figs. 6-7: wind,
 pitch, Cp, speed, P, Q, currents, DC voltage; 001 Figs. 7-9: P, Q, speed, torsional torque; 002
 Figs. 5-16: voltage, rotor current, crowbar), each in one fixed unit, from whichever topic holds
-it (ports first, the summary topic as fallback). Grid current is ``|i_s + i_g|`` (the current
+it: the ports first (complete, at their own rate, converted with the per-unit bases), the
+summary topic (engineering units, mech rate) only as a fallback. Grid current is ``|i_s + i_g|`` (the current
 injected into the grid, motor convention currents of the ``meas`` port), rms kA for 000 Table 1.
 """
 
@@ -554,11 +555,34 @@ def _decode_diagnostics(raws: list[bytes]) -> dict[str, dict[str, str]]:
 
 # --- bases -------------------------------------------------------------------------------------
 
+def ratings_from_scenario(custom_data: Mapping[str, str] | None) -> tuple[dict[str, float], str]:
+    """Ratings of the run from the scenario the recorder names in the bag's custom data
+    (``dfig.scenario`` + ``dfig.overrides``), and where they came from ('' if not available)."""
+    cd = custom_data or {}
+    scen = cd.get("dfig.scenario")
+    if not scen:
+        return {}, ""
+    try:
+        import json
+
+        from dfig_plant.scenario import load_scenario
+
+        ov = json.loads(cd.get("dfig.overrides") or "[]")
+        sc = load_scenario(scen, tuple(ov))
+        p = {**sc.global_params, **sc.role_params("electrical_plant")}
+        return {r.name: float(p[r.name]) for r in RATINGS if r.name in p}, f"scenario {scen}"
+    except Exception as exc:  # the scenario file moved or changed: fall back to the defaults
+        print(f"warning: ratings of scenario {scen!r} not available ({exc}); using defaults", file=sys.stderr)
+        return {}, ""
+
+
 def bases_from(overrides: Mapping[str, Any] | None = None, custom_data: Mapping[str, str] | None = None) -> Bases:
-    """Per-unit bases from the RATINGS defaults, then bag metadata custom data whose key ends in a
-    rating name (``ratings.V_rated``, ``V_rated``), then explicit ``overrides`` (highest priority)."""
+    """Per-unit bases: the RATINGS defaults, then the ratings of the recorded scenario
+    (:func:`ratings_from_scenario`), then custom-data keys ending in a rating name
+    (``ratings.V_rated``), then explicit ``overrides`` (highest priority)."""
     vals: dict[str, Any] = {p.name: p.default for p in RATINGS}
     names = set(vals)
+    vals.update(ratings_from_scenario(custom_data)[0])
     for k, v in (custom_data or {}).items():
         last = k.replace("/", ".").split(".")[-1]
         if last in names:
@@ -625,11 +649,11 @@ _SIGNALS: dict[str, tuple[str, str, tuple[Callable[[Run, Bases], Any], ...]]] = 
                                              lambda r, b: _from(r, SUMMARY, "speed_rpm"),
                                              lambda r, b: _from(r, "meas", "w_g", b.speed_rpm(1.0)))),
     "turbine_speed": ("turbine speed (generator side)", "pu", (lambda r, b: _from(r, "mech", "w_t"),)),
-    "P": ("active power", "MW", (lambda r, b: _from(r, SUMMARY, "P_MW"),
-                                 lambda r, b: _from(r, "meas", "P", b.S / 1e6),
-                                 lambda r, b: _from(r, "torque", "P", b.S / 1e6))),
-    "Q": ("reactive power", "Mvar", (lambda r, b: _from(r, SUMMARY, "Q_Mvar"),
-                                     lambda r, b: _from(r, "meas", "Q", b.S / 1e6))),
+    "P": ("active power", "MW", (lambda r, b: _from(r, "meas", "P", b.S / 1e6),
+                                 lambda r, b: _from(r, "torque", "P", b.S / 1e6),
+                                 lambda r, b: _from(r, SUMMARY, "P_MW"))),
+    "Q": ("reactive power", "Mvar", (lambda r, b: _from(r, "meas", "Q", b.S / 1e6),
+                                     lambda r, b: _from(r, SUMMARY, "Q_Mvar"))),
     "P_pu": ("active power", "pu", (lambda r, b: _from(r, "meas", "P"),
                                     lambda r, b: _from(r, "torque", "P"),
                                     lambda r, b: _from(r, SUMMARY, "P_MW", 1e6 / b.S))),
@@ -658,8 +682,8 @@ _SIGNALS: dict[str, tuple[str, str, tuple[Callable[[Run, Bases], Any], ...]]] = 
             _grid_current(r)),)),
     "v_dc": ("DC-link voltage", "pu", (lambda r, b: _from(r, "meas", "v_dc"),
                                        lambda r, b: _from(r, SUMMARY, "v_dc_V", 1.0 / b.V_dc))),
-    "v_dc_V": ("DC-link voltage", "V", (lambda r, b: _from(r, SUMMARY, "v_dc_V"),
-                                        lambda r, b: _from(r, "meas", "v_dc", b.V_dc))),
+    "v_dc_V": ("DC-link voltage", "V", (lambda r, b: _from(r, "meas", "v_dc", b.V_dc),
+                                        lambda r, b: _from(r, SUMMARY, "v_dc_V"))),
     "crowbar": ("crowbar inserted", "0/1", (lambda r, b: _from(r, "meas", "crowbar"),
                                             lambda r, b: _from(r, SUMMARY, "crowbar"))),
     "rsc_blocked": ("RSC blocked", "0/1", (lambda r, b: _from(r, "meas", "rsc_blocked"),)),

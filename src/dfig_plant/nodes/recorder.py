@@ -340,20 +340,35 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def main(args: Sequence[str] | None = None) -> None:
-    """Spin the recorder; the bag is closed on normal end, Ctrl-C, SIGTERM or external shutdown."""
+def spin_until_shutdown(executor, context=None) -> None:
+    """Spin ``executor`` until the context shuts down (SIGINT, SIGTERM, ``rclpy.shutdown``).
+
+    A loop of ``spin_once``: with the rclpy 7.1 (Jazzy) wheels, ``EventsExecutor.spin()`` neither
+    answers service requests nor returns on SIGINT/SIGTERM, while ``spin_once`` does both.
+    """
     from rclpy.executors import ExternalShutdownException
+
+    try:
+        while rclpy.ok(context=context):
+            executor.spin_once(timeout_sec=0.1)
+    except ExternalShutdownException:
+        pass
+
+
+def main(args: Sequence[str] | None = None) -> None:
+    """Spin the recorder; the bag is closed on completion, Ctrl-C, SIGTERM or external shutdown.
+    Exit code 0, or 2 on a bad parameter (the message says which)."""
     from rclpy.experimental import EventsExecutor
 
-    rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both end the spin
+    rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both shut the context down
     node = None
     rc = 0
     try:
         node = RecorderNode()
         executor = EventsExecutor()
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        spin_until_shutdown(executor)
+    except KeyboardInterrupt:
         pass
     except (ValueError, FileExistsError) as exc:
         print(f"error: {exc}", file=sys.stderr)
