@@ -140,8 +140,11 @@ def _rotor_current_after_dip(order: int):
 
 
 def _component_at(t, z, w):
-    """Amplitude of the e^{j w t} component of z over the window (mean removed)."""
-    return abs(np.mean((z - z.mean()) * np.exp(-1j * w * t))) * 2 if w else 0.0
+    """Amplitude of the e^{j w t} component of z over the window, after removing a linear trend (the slow
+    rotor-circuit evolution)."""
+    A = np.vstack([np.ones_like(t), t - t[0]]).T
+    coef, *_ = np.linalg.lstsq(A, z, rcond=None)
+    return abs(np.mean((z - A @ coef) * np.exp(-1j * w * t))) * 2
 
 
 def test_balanced_dip_fifth_order_shows_grid_frequency_oscillation_third_order_does_not():
@@ -149,8 +152,8 @@ def test_balanced_dip_fifth_order_shows_grid_frequency_oscillation_third_order_d
     in the synchronous frame it is a -50 Hz rotation of the rotor current. The third-order model has none."""
     t5, i5 = _rotor_current_after_dip(5)
     t3, i3 = _rotor_current_after_dip(3)
-    win1 = (t5 > 0.05) & (t5 <= 0.07)
-    win2 = (t5 > 0.09) & (t5 <= 0.11)
+    win1 = (t5 > 0.052) & (t5 <= 0.072)                         # from just after the dip (at 0.05 s)
+    win2 = (t5 > 0.092) & (t5 <= 0.112)
     a5_1, a5_2 = _component_at(t5[win1], i5[win1], -W_B), _component_at(t5[win2], i5[win2], -W_B)
     a3_1 = _component_at(t3[win1], i3[win1], -W_B)
     assert a5_1 > 0.5                                           # half the flux is left behind: large
