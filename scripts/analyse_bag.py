@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from dfig_plant.analysis.report import add_cli_options, analyse_run, format_run_table, options_from_cli
-from dfig_plant.analysis.runs import BagReadError, bases_from, ratings_from_scenario, read_bag
+from dfig_plant.analysis.runs import BagReadError, bases_and_source, read_bag
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,15 +38,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         opts, ratings = options_from_cli(args)
         data = read_bag(args.bag, namespaces=args.ns)
-        bases = bases_from(ratings, data.custom_data)
+        bases, bases_src = bases_and_source(ratings, data.custom_data)
         names = [n.strip("/") for n in args.ns] if args.ns else sorted(data.runs)
         runs = [data.run(n) for n in names] if names else [data.run()]
     except (ValueError, BagReadError) as exc:
         print(f"analyse_bag: {exc}", file=sys.stderr)
         return 2
-    src = ratings_from_scenario(data.custom_data)[1] or "RATINGS defaults"
-    result = {"bag": str(Path(args.bag)), "bases": bases._asdict(),
-              "bases_source": src + (" + --rating" if ratings else ""), "other_topics": data.other_topics,
+    result = {"bag": str(Path(args.bag)), "bases": bases._asdict(), "bases_source": bases_src,
+              "other_topics": data.other_topics,
               "turbines": {}, "figures": []}
     for run in runs:
         m = analyse_run(run, bases, opts)
@@ -76,4 +75,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BrokenPipeError:  # output piped into head & co.
+        sys.exit(0)

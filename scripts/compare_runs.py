@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from dfig_plant.analysis.report import add_cli_options, analyse_run, compare, format_comparison, options_from_cli
-from dfig_plant.analysis.runs import BagReadError, bases_from, ratings_from_scenario, read_bag
+from dfig_plant.analysis.runs import BagReadError, bases_and_source, read_bag
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,10 +37,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         opts, ratings = options_from_cli(args)
-        runs, names, all_bases = [], [], []
+        runs, names, all_bases, sources = [], [], [], []
         for bag in args.bags:
             data = read_bag(bag, namespaces=[args.ns] if args.ns else None)
-            b = bases_from(ratings, data.custom_data)
+            b, src = bases_and_source(ratings, data.custom_data)
             if args.ns is None and len(args.bags) == 1 and len(data.runs) > 1:
                 picked = [data.run(n) for n in sorted(data.runs)]
             else:
@@ -48,6 +48,7 @@ def main(argv: list[str] | None = None) -> int:
             for r in picked:
                 runs.append(r)
                 all_bases.append(b)
+                sources.append(src)
                 names.append(Path(bag).name + (f"/{r.name}" if len(picked) > 1 else ""))
         if len(runs) < 2:
             raise ValueError(f"{len(runs)} run to compare; allowed: at least two (several bags, or one bag "
@@ -63,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.quiet:
         print(format_comparison(cmp))
     result = {"bags": args.bags, "labels": list(labels), "comparison": cmp,
-              "runs": [{"label": lab, "turbine": r.name, "metrics": m} for lab, r, m in zip(labels, runs, metrics)]}
+              "runs": [{"label": lab, "turbine": r.name, "bases": b._asdict(), "bases_source": src, "metrics": m}
+                       for lab, r, m, b, src in zip(labels, runs, metrics, all_bases, sources)]}
     if args.plot:
         from dfig_plant.analysis.plots import FIGURES, overlay
 
@@ -82,4 +84,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except BrokenPipeError:  # output piped into head & co.
+        sys.exit(0)

@@ -165,7 +165,7 @@ def script_main(name: str):
 def analysed(bags, tmp_path_factory):
     out = tmp_path_factory.mktemp("analysis")
     proc = run_script("analyse_bag.py", str(bags["two_mass"]), "--json", str(out / "m.json"), "--plot",
-                      str(out / "figs"))
+                      str(out / "figs"), "--figures", "fault", "shaft")
     assert proc.returncode == 0, proc.stderr
     return proc, json.loads((out / "m.json").read_text()), out
 
@@ -342,9 +342,17 @@ def test_analyse_bag_prints_a_table_and_writes_the_figures(analysed):
     proc, m, out = analysed
     assert "turbine wt1" in proc.stdout and "speed" in proc.stdout and "energy delivered" in proc.stdout
     figs = sorted(p.name for p in (out / "figs").iterdir())
-    assert {"wt1_fault.png", "wt1_shaft.png", "wt1_overview.png"} <= set(figs)
+    assert figs == ["wt1_fault.png", "wt1_shaft.png", "wt2_fault.png", "wt2_shaft.png"]  # the sets asked for
     assert all(is_png(out / "figs" / f) for f in figs)
     assert sorted(m["figures"]) == sorted(str(out / "figs" / f) for f in figs)
+
+
+def test_figure_sets_are_chosen_by_what_the_run_recorded(bags):
+    from dfig_plant.analysis.plots import choose_figures
+
+    data = read_bag(bags["two_mass"], progress=False)
+    assert choose_figures([data.run("wt1")], B) == ["fault", "shaft", "overview"]  # a dip, a shaft, no wind
+    assert choose_figures([data.run("wt2")], B) == ["overview"]  # flat summary only
 
 
 def test_analyse_bag_window_and_given_event_restrict_the_analysis(bags, tmp_path):
@@ -386,7 +394,8 @@ def test_rating_option_changes_the_current_base(bags, tmp_path):
 
 def test_compare_runs_tabulates_differences_of_steady_values_and_peaks(bags, tmp_path):
     proc = run_script("compare_runs.py", str(bags["two_mass"]), str(bags["one_mass"]), "--ns", "wt1", "--labels",
-                      "two-mass", "one-mass", "--plot", str(tmp_path / "cmp.png"), "--json", str(tmp_path / "c.json"))
+                      "two-mass", "one-mass", "--plot", str(tmp_path / "cmp.png"), "--figure", "shaft",
+                      "--json", str(tmp_path / "c.json"))
     assert proc.returncode == 0, proc.stderr
     c = json.loads((tmp_path / "c.json").read_text())
     rows = c["comparison"]["rows"]
@@ -429,3 +438,23 @@ def test_bases_follow_the_recorded_scenario_then_the_overrides():
     assert b.S == pytest.approx(p["S_rated"]) and b.V == pytest.approx(math.sqrt(2 / 3) * p["V_rated"])
     assert bases_from({"S_rated": 2e6}, {"dfig.scenario": str(scen)}).S == 2e6
     assert bases_from(custom_data={"dfig.scenario": "/nonexistent.yaml"}).S == B.S  # moved: defaults (warned)
+
+
+def test_analyse_bag_json_names_where_the_bases_came_from(analysed):
+    _, m, _ = analysed
+    assert m["bases_source"] == "RATINGS defaults"  # the test bag names no scenario
+    assert m["bases"]["S"] == pytest.approx(B.S) and m["bases"]["I"] == pytest.approx(B.I)
+
+
+def test_runner_trajectory_is_analysed_like_a_bag():
+    runner = pytest.importorskip("dfig_plant.runner")
+    t_ns = np.arange(0, 4_000_000_000, 1_000_000, dtype=np.int64)
+    mech = np.zeros((t_ns.size, len(PORTS["mech"].fields)))
+    mech[:, PORTS["mech"].field_names.index("w_g")] = [speed(x, True) for x in t_ns * 1e-9]
+    run = Run.from_runner({"mech": runner.Series(t_ns, mech, PORTS["mech"].field_names),
+                           "torque": (t_ns[:10], np.ones((10, 2)))})
+    from dfig_plant.analysis import Options, analyse_run
+
+    m = analyse_run(run, B, Options(t_event=T_OFF))
+    assert m["signals"]["speed"]["oscillation"]["freq_hz"] == pytest.approx(F, rel=0.01)
+    assert run.series["torque"].names == PORTS["torque"].field_names

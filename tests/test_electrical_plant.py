@@ -131,8 +131,10 @@ def test_full_grid_current_has_carrier_harmonics_which_simplified_1_lacks():
 
 
 def _rotor_current_after_dip(order: int):
-    pl, op, inputs = make(dict(model="simplified_1", machine_order=order, dc_link="stiff", crowbar_enabled=False),
-                          1.1, 0.6)
+    # at an infinite bus (no line): with held commands the GSC's own choke transient would otherwise reach
+    # the machine through the (phasor, in the third-order model) line voltage
+    pl, op, inputs = make(dict(model="simplified_1", machine_order=order, dc_link="stiff", crowbar_enabled=False,
+                               R_line=0.0, X_line=0.0), 1.1, 0.6)
     dip = port_sample("grid", v_pos=0.5, freq=1.0)
     t, m = run(pl, inputs, 0.25, grid_at=lambda ts: dip if ts >= 0.05 else GRID)
     i_r = col(m, "i_rd") + 1j * col(m, "i_rq")
@@ -157,8 +159,8 @@ def test_balanced_dip_fifth_order_shows_grid_frequency_oscillation_third_order_d
     a5_1, a5_2 = _component_at(t5[win1], i5[win1], -W_B), _component_at(t5[win2], i5[win2], -W_B)
     a3_1 = _component_at(t3[win1], i3[win1], -W_B)
     assert a5_1 > 0.5                                           # half the flux is left behind: large
-    # decays with the stator time constant (Ls' + X_line)/(w_b (Rs + R_line)) = 41 ms: e^-1 over 40 ms
-    assert 0.1 < a5_2 / a5_1 < 0.5
+    # decays with the stator time constant Ls'/(w_b Rs) = 46 ms: exp(-40/46) = 0.42 over 40 ms
+    assert 0.32 < a5_2 / a5_1 < 0.52
     assert a3_1 < 0.02 * a5_1
     # the dq rotor current steps to the same post-dip level in both models
     assert abs(i5[t5 > 0.23].mean() - i3[t3 > 0.23].mean()) < 0.05 * abs(i3[t3 > 0.23].mean())

@@ -172,3 +172,35 @@ def test_bad_gsc_parameters_raise_parameter_error_naming_the_value():
         GscController({"C_dc_tuning": -0.01}, RATES)
     with pytest.raises(ParameterError, match="v_dc_ref = 3.0"):
         GscController({"v_dc_ref": 3.0}, RATES)
+
+
+def test_deep_dip_on_simplified_1_at_sub_synchronous_speed_rides_through_without_a_limit_cycle():
+    """0.2 pu dip at 0.75 pu speed on the plant (0.1 pu line): crowbar, RSC restart at its current limit, the
+    GSC importing the rotor power at 0.2 pu voltage. Dividing p* by the raw |v_g| (which the GSC current moves
+    through the line) limit-cycled at 250 Hz here (|v| swinging 0.05-0.43 pu, v_dc sagging to 0.8 pu)."""
+    from dfig_control.rsc import RscController
+    from dfig_plant.electrical_plant import ElectricalPlant, port_sample
+
+    params = {"model": "simplified_1", "power_reference": "constant", "P_ref": 0.2}
+    plant = ElectricalPlant(params, RATES)
+    rsc, gsc = RscController(params, RATES), GscController(params, RATES)
+    grid = port_sample("grid", v_pos=1.0, freq=1.0)
+    dip = grid._replace(v_pos=0.2, fault_active=1.0)
+    mech = port_sample("mech", w_g=0.75)
+    op = plant.steady_state(0.75, 0.2, 0.0, grid)
+    op.update(grid=grid, mech=mech, wind=PORTS["wind"].type(8.0))
+    for c in (plant, rsc, gsc):
+        c.initialise(op)
+    rows = []
+    for k in range(int(0.65 / TS)):
+        t = k * RATES.control_ns
+        m = plant.output("meas", t)
+        rc, gc = rsc.output("rsc_cmd", t), gsc.output("gsc_cmd", t)
+        rows.append((k * TS, math.hypot(m.v_sd, m.v_sq), m.v_dc))
+        plant.step(t, {"mech": mech, "grid": dip if k * TS >= 0.05 else grid, "rsc_cmd": rc, "gsc_cmd": gc})
+        rsc.step(t, {"meas": m, "wind": op["wind"]})
+        gsc.step(t, {"meas": m})
+    a = np.array(rows)
+    late = a[:, 0] >= 0.5  # RSC restarted at ~0.27 s and at its current limit since ~0.35 s
+    assert np.ptp(a[late, 1]) < 0.02
+    assert np.ptp(a[late, 2]) < 0.02 and abs(a[late, 2].mean() - 1.0) < 0.01

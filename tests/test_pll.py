@@ -38,10 +38,10 @@ def test_phase_jump_decays_inside_the_linear_type2_envelope_and_locks_in_4_over_
     t = np.arange(err.size) * TS
     # linear theory: e(t) = jump e^{-zeta wn t} (cos wd t - zeta/sqrt(1-zeta^2) sin wd t): envelope jump/sqrt(1-zeta^2)
     envelope = jump / math.sqrt(1.0 - zeta ** 2) * np.exp(-zeta * wn * t)
-    late = t >= 0.02  # past the first swing (sin(30 deg) != 30 deg there)
+    late = t >= 0.04  # past the first swing (sin(30 deg) != 30 deg there)
     assert np.all(np.abs(err[late]) <= envelope[late] + math.radians(0.05))
-    t_lock = 4.0 / (zeta * wn)  # 45 ms: documented lock time (2 % of the jump)
-    assert t_lock == pytest.approx(0.045, abs=1e-3)
+    t_lock = 4.0 / (zeta * wn)  # 90 ms: documented lock time (2 % of the jump)
+    assert t_lock == pytest.approx(0.090, abs=1e-3)
     assert np.abs(err[t >= t_lock]).max() < 0.02 * jump
     assert abs(err[-1]) < 1e-6
 

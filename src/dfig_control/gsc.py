@@ -10,7 +10,9 @@ Per control sample:
 
 1. DC voltage PI (001 eq. 5, in pu: ``2 H_dc v_dc dv_dc/dt = p_g - p_r``, ``2 H_dc = C V_dc^2 / S_b``,
    7.9 ms for 10 mF / 1150 V / 1.667 MVA) gives the power into the DC link ``p* = PI(v_dc* - v_dc)``;
-   ``i_gd* = p* / |v_g|`` (the division keeps the loop gain during voltage dips). Tuning for
+   ``i_gd* = p* / |v_g|_f`` (the division keeps the loop gain during voltage dips; ``|v_g|_f`` is
+   ``|v_g|`` through a 10 ms low-pass: dividing by the raw PCC voltage, which the GSC current itself
+   moves through the line impedance, limit-cycles in deep dips). Tuning for
    ``2 H_dc s^2 + kp s + ki``: ``kp = 2 zeta w_n 2 H_dc``, ``ki = w_n^2 2 H_dc`` with
    ``w_n = 2 pi gsc_vdc_bw_hz`` (30 Hz, zeta 0.8: 8x slower than the current loop).
 2. ``i_gq* = gsc_i_q_ref``; ``|i_g*| <= i_g_max`` with priority to i_gd (the DC link).
@@ -31,7 +33,7 @@ from dfig_msgs_py.ports import GSC_CMD
 from dfig_plant.core import CONVERTER, RATINGS, Bases, Param, ParameterError, merge_decls, validate
 
 from .current_loop import DqCurrentLoop, from_frame, imc_gains, to_frame
-from .pi import PI
+from .pi import PI, LowPass
 from .pll import PLL_PARAMS, Pll, check_pll_params
 
 ROLE = "gsc_controller"
@@ -50,6 +52,9 @@ GSC_OWN: tuple[Param, ...] = (
     Param("gsc_vdc_zeta", 0.8, "-", "DC-voltage loop damping ratio", low=0.2, high=5.0, source="chosen"),
     Param("C_dc_tuning", 10e-3, "F", "DC-link capacitance the DC-voltage PI is tuned for (set equal to the plant's)",
           low=1e-5, high=10.0, source="002 section III-D: 10 mF; MathWorks DFIG example: 10 mF"),
+    Param("gsc_v_filter_T", 10e-3, "s", "low-pass time constant of |v_g| in i_gd* = p* / |v_g|", low=0.0, high=1.0,
+          source="chosen: the unfiltered division couples the DC loop to the PCC voltage it moves through the line "
+                 "and limit-cycles at 250 Hz in deep dips (0.2 pu); 10 ms also smooths the 100 Hz of unbalanced dips"),
     Param("gsc_decoupling", True, "-", "w L_g cross-coupling compensation of 001 eq. 4 on/off", source="001 eq. 4"),
 )
 
@@ -95,6 +100,7 @@ class GscController:
         kp_i, ki_i = imc_gains(p.gsc_current_bw_hz, self.Lg, self.Rg, self.w_b)
         self.iloop = DqCurrentLoop(kp_i, ki_i, Ts, sign=-1.0)
         self.pll = Pll(p, Ts, self.w_b)
+        self.v_filter = LowPass(p.gsc_v_filter_T, Ts, 1.0)
         self._cmd = GscCmd(0.0, 0.0, 0.0, 0.0)
         self.n_steps = 0
         self.n_m_limited = 0
@@ -130,6 +136,7 @@ class GscController:
             cmd = GscCmd(m_d, m_q, float(meas.i_gd), float(meas.i_gq))
         ref_d, ref_q = to_frame(cmd.i_gd_ref, cmd.i_gq_ref, c, s)
         v_mag = math.hypot(v_d, v_q)
+        self.v_filter.reset(v_mag)
         self.pi_dc.x = ref_d * max(v_mag, V_G_MIN) - self.pi_dc.kp * (self.v_dc_ref - meas.v_dc)
         md, mq = to_frame(cmd.m_gd, cmd.m_gq, c, s)
         ff_d, ff_q = self._feedforward(w, v_d, v_q, i_d, i_q)
@@ -148,8 +155,8 @@ class GscController:
         c, s = math.cos(th), math.sin(th)
         v_d, v_q = to_frame(meas.v_sd, meas.v_sq, c, s)
         i_d, i_q = to_frame(meas.i_gd, meas.i_gq, c, s)
-        v_mag = math.sqrt(v_d * v_d + v_q * v_q)
-        vg = v_mag if v_mag > V_G_MIN else V_G_MIN
+        v_f = self.v_filter.update(math.sqrt(v_d * v_d + v_q * v_q))
+        vg = v_f if v_f > V_G_MIN else V_G_MIN
         # DC voltage loop -> i_gd* (d priority within i_g_max)
         i_max = self.i_g_max
         p_star = self.pi_dc.update(self.v_dc_ref - meas.v_dc, -i_max * vg, i_max * vg)

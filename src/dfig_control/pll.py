@@ -18,8 +18,8 @@ follow from the natural frequency ``w_n = 2 pi pll_bw_hz`` and damping ``zeta``:
 
     kp = 2 zeta w_n / w_b,    ki = w_n^2 / w_b
 
-A phase jump therefore decays as ``exp(-zeta w_n t)`` (2 % after ``4 / (zeta w_n)``, 45 ms with the
-defaults 20 Hz / 0.707) and a frequency step (phase ramp) leaves zero steady-state error.
+A phase jump therefore decays as ``exp(-zeta w_n t)`` (2 % after ``4 / (zeta w_n)``, 90 ms with the
+defaults 10 Hz / 0.707) and a frequency step (phase ramp) leaves zero steady-state error.
 Normalising by ``|v|`` keeps the bandwidth during voltage dips (floor ``v_min`` = 0.1 pu).
 """
 
@@ -34,8 +34,9 @@ from .pi import PI
 PLL_V_MIN = 0.1  # pu: below this the phase error is no longer normalised (near-zero voltage)
 
 PLL_PARAMS: tuple[Param, ...] = (
-    Param("pll_bw_hz", 20.0, "Hz", "PLL natural frequency w_n / (2 pi)", low=0.5, high=200.0,
-          source="chosen: 10-30 Hz is the usual SRF-PLL range; well below the current loops (250 Hz)"),
+    Param("pll_bw_hz", 10.0, "Hz", "PLL natural frequency w_n / (2 pi)", low=0.5, high=200.0,
+          source="chosen: low end of the usual 10-30 Hz SRF-PLL range: with the default 0.1 pu line, 20 Hz "
+                 "sustains a PLL / current-loop oscillation in 0.2 pu dips (weak grid at low voltage)"),
     Param("pll_zeta", 0.707, "-", "PLL damping ratio", low=0.2, high=3.0, source="chosen: 1/sqrt(2)"),
     Param("pll_w_min", 0.9, "pu", "lower limit of the PLL frequency", low=0.5, high=1.0, high_open=True,
           source="chosen: +-10 % (grid-code frequency range is +-5 %)"),

@@ -168,7 +168,7 @@ class RscController:
         return -w_slip * psi_rq, w_slip * psi_rd
 
     def _i_mag(self, v_mag: float, w: float) -> float:
-        return v_mag / (w * self.Lm)
+        return 0.0 * v_mag / (w * self.Lm)
 
     def _restart_from_measured(self, meas, th_vals, v_mag: float, w: float, P_star: float) -> None:
         """Bumpless (re)start: references = measured rotor currents, voltage = their steady state."""
@@ -290,12 +290,11 @@ class RscController:
         w_gain = max(meas.w_g, W_G_MIN)  # P = w_g P_s: scheduled so that the P loop is speed-independent
         if self.lvrt.active:  # reactive priority, Q loop held
             self.n_lvrt += 1
-            i_m = i_mag + (self.Ls / self.Lm) * i_inj
-            i_lim_m = min(abs(i_m), i_max)
-            i_m = math.copysign(i_lim_m, i_m)
+            i_m_demand = i_mag + (self.Ls / self.Lm) * i_inj  # >= 0
+            i_m = min(i_m_demand, i_max)
             lim_a = math.sqrt(max(i_max * i_max - i_m * i_m, 0.0))
             i_a = self.pi_P.update((P_star - meas.P) / w_gain, -lim_a, lim_a)
-            self.i_limited = self.pi_P.saturated or i_lim_m < abs(i_mag + (self.Ls / self.Lm) * i_inj)
+            self.i_limited = self.pi_P.saturated or i_m < i_m_demand
         else:  # active priority
             i_a = self.pi_P.update((P_star - meas.P) / w_gain)
             lim_m = math.sqrt(max(i_max * i_max - i_a * i_a, 0.0))

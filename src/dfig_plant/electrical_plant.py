@@ -31,10 +31,9 @@ import numpy as np
 from dfig_msgs_py import PORTS, Rates
 
 from . import converter, crowbar, current_source, grid, machine
-from .core import (RATINGS, Bases, Param, ParameterError, SimulationDiverged, merge_decls, require, seconds,
-                   to_ns, validate)
-from .kernels import (DIVERGED, MEAS_FIELDS, N_K, N_MEAS, N_U, N_X, integrate_period, measure)
 from . import kernels as K
+from .core import RATINGS, Bases, Param, SimulationDiverged, merge_decls, require, seconds, to_ns, validate
+from .kernels import DIVERGED, MEAS_FIELDS, N_K, N_MEAS, N_U, N_X, integrate_period, measure
 
 ROLE = "electrical_plant"
 MODELS = ("full", "simplified_1", "simplified_2")
@@ -50,18 +49,19 @@ OWN: tuple[Param, ...] = (
 PARAMS: tuple[Param, ...] = merge_decls(RATINGS, machine.PARAMS, converter.PARAMS, grid.PARAMS, crowbar.PARAMS,
                                         current_source.PARAMS, OWN)
 
-# divergence bounds (physical plausibility, not parameters)
+# divergence bounds (physical plausibility, not parameters), by kernel status code
 PSI_MAX = 10.0
 I_G_MAX = 20.0
 V_DC_HI = 5.0
+_BOUNDS = {1: f"finite, < {PSI_MAX:g} pu", 2: f"finite, < {PSI_MAX:g} pu", 3: f"finite, < {I_G_MAX:g} pu",
+           4: f"finite, in (0, {V_DC_HI:g}) pu"}
 
 _MEAS = PORTS["meas"]
 _TORQUE = PORTS["torque"]
-_RSC = PORTS["rsc_cmd"]
-_GSC = PORTS["gsc_cmd"]
-if _MEAS.field_names[:N_MEAS] != MEAS_FIELDS:
-    raise ImportError(f"dfig_msgs_py MEAS fields {_MEAS.field_names} do not start with {MEAS_FIELDS}")
+if _MEAS.field_names[:N_MEAS] != MEAS_FIELDS or _TORQUE.field_names[:2] != ("T_e", "P"):
+    raise ImportError(f"dfig_msgs_py ports changed: meas must start with {MEAS_FIELDS}, torque with (T_e, P)")
 _MEAS_PAD = (0.0,) * (len(_MEAS.fields) - N_MEAS)
+_TORQUE_PAD = (0.0,) * (len(_TORQUE.fields) - 2)
 
 
 def port_sample(port: str, **values: float) -> tuple:
@@ -156,6 +156,7 @@ class MachineConverterPlant:
 
     def __init__(self, p, rates: Rates, bases: Bases, mc: machine.MachineConstants) -> None:
         self.p = p
+        self.mc = mc
         self.period_ns = rates.control_ns
         self.mech_ns = rates.mech_ns
         self.fine_ns = to_ns(p.fine_step)
@@ -200,7 +201,6 @@ class MachineConverterPlant:
         self._n_limited_r = 0
         self._n_limited_g = 0
         self._limited_now = ""
-        self._initialised = False
 
     # --- helpers ------------------------------------------------------------------------------
     def _theta_s(self, t_ns: int) -> float:
@@ -232,25 +232,23 @@ class MachineConverterPlant:
 
     # --- component protocol -------------------------------------------------------------------
     def initialise(self, op: Mapping[str, tuple]) -> None:
+        """States from the op's measured currents (fluxes by the flux equations), v_dc, the held inputs."""
         meas = op["meas"]
-        mc_p = self.p
-        Lm = float(mc_p.Lm)
-        Ls = float(mc_p.Lls) + Lm
-        Lr = float(mc_p.Llr) + Lm
+        mc = self.mc
         i_s = complex(meas.i_sd, meas.i_sq)
         i_r = complex(meas.i_rd, meas.i_rq)
-        psi_s = Ls * i_s + Lm * i_r
-        psi_r = Lr * i_r + Lm * i_s
+        psi_s = mc.Ls * i_s + mc.Lm * i_r
+        psi_r = mc.Lr * i_r + mc.Lm * i_s
         x = self._x
         x[:] = 0.0
         x[K.X_PSD], x[K.X_PSQ] = psi_s.real, psi_s.imag
         x[K.X_PRD], x[K.X_PRQ] = psi_r.real, psi_r.imag
         x[K.X_IGD], x[K.X_IGQ] = meas.i_gd, meas.i_gq
-        x[K.X_VDC] = 1.0 if mc_p.dc_link == "stiff" else meas.v_dc
+        x[K.X_VDC] = 1.0 if self.p.dc_link == "stiff" else meas.v_dc
         x[K.X_T_FIRE] = -1.0
-        mech = op.get("mech") or port_sample("mech", w_g=meas.w_g)
-        self._load_inputs(0, mech, op.get("grid") or _nominal_grid(), op["rsc_cmd"], op["gsc_cmd"])
-        self._u[K.U_WG] = meas.w_g
+        grid_s = op.get("grid")
+        self._load_inputs(0, port_sample("mech", w_g=meas.w_g), grid_s if grid_s is not None else _nominal_grid(),
+                          op["rsc_cmd"], op["gsc_cmd"])
         measure(x, self._kp, self._u, 0.0, self._meas)
         self._meas_sample = None
         tq = op.get("torque")
@@ -258,7 +256,6 @@ class MachineConverterPlant:
         self._acc_t = 0.0
         self._prot = crowbar.CrowbarProtection(self.p)
         self._n_limited_r = self._n_limited_g = 0
-        self._initialised = True
 
     def output(self, port: str, t_ns: int) -> tuple:
         if port == "meas":
@@ -290,19 +287,17 @@ class MachineConverterPlant:
         self._acc_t += self.period_ns
         if t_end_ns % self.mech_ns == 0:
             T = self._acc_t * 1e-9
-            self._torque = _TORQUE.type(x[K.X_ACC_TE] / T, x[K.X_ACC_P] / T, *_TORQUE_PAD)
+            self._torque = _TORQUE.type(float(x[K.X_ACC_TE]) / T, float(x[K.X_ACC_P]) / T, *_TORQUE_PAD)
             x[K.X_ACC_TE] = 0.0
             x[K.X_ACC_P] = 0.0
             self._acc_t = 0.0
 
     def _diverged(self, status: int, t_ns: int) -> None:
         x = self._x
-        name, bound = DIVERGED[status]
         value = {1: math.hypot(x[K.X_PSD], x[K.X_PSQ]), 2: math.hypot(x[K.X_PRD], x[K.X_PRQ]),
                  3: math.hypot(x[K.X_IGD], x[K.X_IGQ]), 4: x[K.X_VDC]}[status]
-        bound = bound.replace("psi_max", f"{PSI_MAX:g}").replace("i_g_bound", f"{I_G_MAX:g}").replace(
-            "v_dc_bound", f"{V_DC_HI:g}")
-        raise SimulationDiverged(f"electrical_plant {name}", float(value), seconds(t_ns + self.period_ns), bound)
+        raise SimulationDiverged(f"electrical_plant {DIVERGED[status]}", float(value), seconds(t_ns + self.period_ns),
+                                 _BOUNDS[status])
 
     def diagnostics(self) -> dict[str, str]:
         p = self.p
@@ -322,8 +317,4 @@ class MachineConverterPlant:
         return d
 
 
-_TORQUE_PAD = (0.0,) * (len(_TORQUE.fields) - 2)
-
 __all__ = ["ElectricalPlant", "MachineConverterPlant", "PARAMS", "MODELS", "port_sample"]
-
-_ = (ParameterError, _RSC, _GSC)

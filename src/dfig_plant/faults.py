@@ -438,6 +438,8 @@ def parse_fault(spec: "str | Mapping[str, Any] | FaultRequest | Fault") -> "Faul
         return spec
     if isinstance(spec, Mapping):
         data = dict(spec)
+        if set(data) == {"spec"}:
+            return parse_fault(data["spec"])
         kind = _kind_of(data.pop("type", data.pop("kind", None)))
         fields = {}
         for k, v in data.items():

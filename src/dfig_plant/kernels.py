@@ -46,9 +46,8 @@ MEAS_FIELDS = ("v_sd", "v_sq", "i_sd", "i_sq", "i_rd", "i_rq", "i_gd", "i_gq", "
                "P_g", "Q_g", "T_e", "i_r_mag", "crowbar", "rsc_blocked")
 N_MEAS = len(MEAS_FIELDS)
 
-# divergence status codes returned by integrate_period
-DIVERGED = {1: ("psi_s magnitude", "finite, < psi_max pu"), 2: ("psi_r magnitude", "finite, < psi_max pu"),
-            3: ("i_g magnitude", "finite, < i_g_bound pu"), 4: ("v_dc", "finite, in (0, v_dc_bound) pu")}
+# divergence status codes returned by integrate_period -> the state that left its bound
+DIVERGED = {1: "psi_s magnitude", 2: "psi_r magnitude", 3: "i_g magnitude", 4: "v_dc"}
 
 
 @njit(cache=True, inline="always")

@@ -12,13 +12,13 @@ from . import metrics
 from .metrics import (Duration, Extrema, Oscillation, Peak, Settling, damping_ratio, dominant_frequency, energy,
                       envelope, extrema, oscillation_duration, peak, resample_uniform, settling_time, steady_value)
 from .report import Options, analyse_run, compare, detect_events, format_comparison, format_run_table
-from .runs import (SIGNAL_KEYS, BagData, BagReadError, Run, Series, Signal, bases_from, parse_joint_state, read_bag,
-                   signal)
+from .runs import (SIGNAL_KEYS, BagData, BagReadError, Run, Series, Signal, bases_and_source, bases_from,
+                   parse_joint_state, ratings_from_scenario, read_bag, signal)
 
 __all__ = [
     "BagData", "BagReadError", "Duration", "Extrema", "Options", "Oscillation", "Peak", "Run", "SIGNAL_KEYS",
-    "Series", "Settling", "Signal", "analyse_run", "bases_from", "compare", "damping_ratio", "detect_events",
-    "dominant_frequency", "energy", "envelope", "extrema", "format_comparison", "format_run_table", "metrics",
-    "oscillation_duration", "parse_joint_state", "peak", "read_bag", "resample_uniform", "settling_time", "signal",
-    "steady_value",
+    "Series", "Settling", "Signal", "analyse_run", "bases_and_source", "bases_from", "compare", "damping_ratio",
+    "detect_events", "dominant_frequency", "energy", "envelope", "extrema", "format_comparison", "format_run_table",
+    "metrics", "oscillation_duration", "parse_joint_state", "peak", "ratings_from_scenario", "read_bag",
+    "resample_uniform", "settling_time", "signal", "steady_value",
 ]

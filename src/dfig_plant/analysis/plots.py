@@ -87,8 +87,12 @@ def stacked(runs: Sequence[Run], keys: Iterable[str], labels: Sequence[str] | No
             data.append((key, got))
     if not data:
         return None
-    fig = Figure(figsize=(width_in, 0.8 + panel_height_in * len(data)), layout="constrained")
+    height = 0.9 + panel_height_in * len(data)
+    fig = Figure(figsize=(width_in, height))
     FigureCanvasAgg(fig)
+    # fixed margins in inches (cheaper than a layout engine, same look for every panel count)
+    fig.subplots_adjust(left=1.0 / width_in, right=1 - 0.15 / width_in, bottom=0.5 / height,
+                        top=1 - (0.45 if title else 0.15) / height, hspace=0.12 * 1.6 / panel_height_in)
     axes = fig.subplots(len(data), 1, sharex=True, squeeze=False)[:, 0]
     for n, (ax, (key, got)) in enumerate(zip(axes, data)):
         for i, s in got:
@@ -117,11 +121,11 @@ def stacked(runs: Sequence[Run], keys: Iterable[str], labels: Sequence[str] | No
     if window is not None:
         axes[-1].set_xlim(*window)
     if title:
-        fig.suptitle(title, fontsize=10)
+        fig.suptitle(title, fontsize=10, y=1 - 0.08 / height, va="top")
     return fig
 
 
-def save(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
+def save(fig: Figure, path: str | Path, dpi: int = 100) -> Path:
     """Write ``fig`` as PNG (parent directories created)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -131,8 +135,18 @@ def save(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
 
 def choose_figures(runs: Sequence[Run], bases: Bases | None = None) -> list[str]:
     """Figure sets that fit the runs: ``fault`` if a fault/dip/crowbar is recorded, ``wind_step`` if
-    the wind or pitch is recorded, ``shaft`` if a torsional torque is, and always ``overview``."""
-    have = lambda key: any(signal(r, key, bases) is not None for r in runs)  # noqa: E731
+    the wind speed (by > 1 %) or the pitch angle (by > 0.1 deg) changes, ``shaft`` if a torsional
+    torque is recorded, and always ``overview``."""
+    def have(key: str) -> bool:
+        return any(signal(r, key, bases) is not None for r in runs)
+
+    def varies(key: str, tol_rel: float, tol_abs: float) -> bool:
+        for r in runs:
+            s = signal(r, key, bases)
+            if s is not None and s.y.size and np.ptp(s.y) > max(tol_rel * float(np.max(np.abs(s.y))), tol_abs):
+                return True
+        return False
+
     out = []
     faulted = False
     for r in runs:
@@ -144,7 +158,7 @@ def choose_figures(runs: Sequence[Run], bases: Bases | None = None) -> list[str]
         faulted |= vg is not None and vg.y.size > 0 and float(np.min(vg.y)) < 0.9 * float(np.max(vg.y))
     if faulted:
         out.append("fault")
-    if have("wind") or have("pitch"):
+    if varies("wind", 0.01, 1e-9) or varies("pitch", 0.0, 0.1):
         out.append("wind_step")
     if have("T_shaft"):
         out.append("shaft")

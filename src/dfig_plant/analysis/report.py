@@ -3,8 +3,9 @@
 :func:`analyse_run` applies :mod:`dfig_plant.analysis.metrics` to every derived signal of a
 :class:`~dfig_plant.analysis.runs.Run` around its event (fault or wind step, found by
 :func:`detect_events`) and returns a JSON-ready dict. :func:`compare` tabulates the differences of
-the steady values before and after the event, like 000 Table 1 (speed pu, grid current rms kA,
-active power MW), and of the peaks.
+the steady values before the event and at the end, like 000 Table 1 (speed pu, grid current rms
+kA, active power MW), and of the maxima and minima after the event (001 section IV: peak power
+and speed at fault clearing).
 """
 
 from __future__ import annotations
@@ -404,7 +405,8 @@ def add_cli_options(parser: Any) -> None:
     g.add_argument("--osc-threshold", nargs="+", metavar="A", help="an oscillation lasts while its envelope is "
                    "above this fraction of its largest peak (default 0.05) and/or SIGNAL=ABS thresholds")
     g.add_argument("--rating", nargs="+", default=[], metavar="NAME=VALUE",
-                   help="per-unit bases if the bag's metadata lacks them, e.g. V_rated=690 S_rated=1.67e6")
+                   help="ratings for the per-unit bases, over those of the scenario named in the bag's "
+                   "metadata (or the RATINGS defaults), e.g. V_rated=690 S_rated=1.67e6")
 
 
 def options_from_cli(args: Any) -> tuple[Options, dict[str, float]]:

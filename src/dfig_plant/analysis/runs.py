@@ -99,12 +99,20 @@ class Run:
         return min(a for a, _ in ts) * 1e-9, max(b for _, b in ts) * 1e-9
 
     @classmethod
-    def from_runner(cls, result: Mapping[str, tuple[np.ndarray, np.ndarray]], name: str = "wt1") -> "Run":
-        """Wrap the in-process runner's result (port -> (t_ns, values 2-D)) with the port field names."""
+    def from_runner(cls, result: Mapping[str, Any], name: str = "wt1") -> "Run":
+        """Wrap the in-process runner's trajectory (:func:`dfig_plant.runner.run`: port -> series with
+        ``t_ns``, ``values`` and ``fields``, or a plain ``(t_ns, values)`` pair) as a run."""
         series = {}
-        for port, (t_ns, values) in result.items():
-            names = PORTS[port].field_names if port in PORTS else tuple(f"f{i}" for i in range(np.shape(values)[1]))
-            series[port] = Series(np.asarray(t_ns, dtype=np.int64), names, np.asarray(values, dtype=float))
+        for port, item in result.items():
+            if hasattr(item, "t_ns"):
+                t_ns, values, names = item.t_ns, item.values, tuple(getattr(item, "fields", ()))
+            else:
+                t_ns, values = item[0], item[1]
+                names = ()
+            values = np.asarray(values, dtype=float).reshape(len(t_ns), -1)
+            if not names:
+                names = PORTS[port].field_names if port in PORTS else tuple(f"f{i}" for i in range(values.shape[1]))
+            series[port] = Series(np.asarray(t_ns, dtype=np.int64), tuple(names), values)
         return cls(name, series, source="runner")
 
 
@@ -576,25 +584,36 @@ def ratings_from_scenario(custom_data: Mapping[str, str] | None) -> tuple[dict[s
         return {}, ""
 
 
-def bases_from(overrides: Mapping[str, Any] | None = None, custom_data: Mapping[str, str] | None = None) -> Bases:
-    """Per-unit bases: the RATINGS defaults, then the ratings of the recorded scenario
-    (:func:`ratings_from_scenario`), then custom-data keys ending in a rating name
-    (``ratings.V_rated``), then explicit ``overrides`` (highest priority)."""
+def bases_and_source(overrides: Mapping[str, Any] | None = None,
+                     custom_data: Mapping[str, str] | None = None) -> tuple[Bases, str]:
+    """Per-unit bases and where they came from: the RATINGS defaults, then the ratings of the
+    recorded scenario (:func:`ratings_from_scenario`), then custom-data keys ending in a rating
+    name (``ratings.V_rated``), then explicit ``overrides`` (highest priority)."""
     vals: dict[str, Any] = {p.name: p.default for p in RATINGS}
     names = set(vals)
-    vals.update(ratings_from_scenario(custom_data)[0])
+    scen, source = ratings_from_scenario(custom_data)
+    vals.update(scen)
+    source = source or "RATINGS defaults"
     for k, v in (custom_data or {}).items():
         last = k.replace("/", ".").split(".")[-1]
         if last in names:
             try:
                 vals[last] = float(v)
+                source += f" + custom data {k}"
             except ValueError:
                 pass
     for k, v in (overrides or {}).items():
         if k not in names:
             raise ValueError(f"unknown rating {k!r}; allowed: {', '.join(sorted(names))}")
         vals[k] = float(v)
-    return Bases.from_params(vals)
+    if overrides:
+        source += " + " + ", ".join(f"{k}={v}" for k, v in overrides.items())
+    return Bases.from_params(vals), source
+
+
+def bases_from(overrides: Mapping[str, Any] | None = None, custom_data: Mapping[str, str] | None = None) -> Bases:
+    """Per-unit bases (see :func:`bases_and_source`)."""
+    return bases_and_source(overrides, custom_data)[0]
 
 
 # --- derived signals ---------------------------------------------------------------------------
@@ -676,7 +695,7 @@ _SIGNALS: dict[str, tuple[str, str, tuple[Callable[[Run, Bases], Any], ...]]] = 
                                         _meas(r, "i_rd", "i_rq")))),
     "i_g": ("grid-side converter current", "pu", (
         lambda r, b: (lambda m: None if m is None else (m[0], _mag(*m[1]), "|meas.i_g|"))(_meas(r, "i_gd", "i_gq")),)),
-    "i_grid": ("current injected into the grid", "pu", (lambda r, b: _grid_current(r),)),
+    "i_grid": ("grid current", "pu", (lambda r, b: _grid_current(r),)),
     "i_grid_kA": ("grid current (rms)", "kA", (
         lambda r, b: (lambda g: None if g is None else (g[0], g[1] * b.I / math.sqrt(2.0) / 1e3, g[2]))(
             _grid_current(r)),)),
