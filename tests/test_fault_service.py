@@ -355,7 +355,7 @@ def test_zz_timing(session):
     print({k: round(v - w["start"], 2) for k, v in w.items()})
     import statistics
     lat = session["lat"]
-    print("lat median", statistics.median(lat), "max", max(lat), [round(x*1e3) for x in lat[:40]])
+    print("lat median", statistics.median(lat), "max", max(lat), [round(x*1e3) for x in lat[150:260]], [round(x*1e3) for x in lat[-30:]])
     print(session["flood_progress"][:5], session["flood_progress"][-5:], len(session["flood_progress"]))
 
 

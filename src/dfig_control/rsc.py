@@ -168,7 +168,7 @@ class RscController:
         return -w_slip * psi_rq, w_slip * psi_rd
 
     def _i_mag(self, v_mag: float, w: float) -> float:
-        return 0.0 * v_mag / (w * self.Lm)
+        return v_mag / (w * self.Lm)
 
     def _restart_from_measured(self, meas, th_vals, v_mag: float, w: float, P_star: float) -> None:
         """Bumpless (re)start: references = measured rotor currents, voltage = their steady state."""

@@ -19,6 +19,19 @@ outputs ``meas`` (control rate, the state at the period end) and ``torque`` (mec
 ``steady_state(w_g, P, Q_s, grid_sample)`` returns the op entries ``meas``, ``torque``, ``rsc_cmd``,
 ``gsc_cmd`` and ``electrical_torque`` such that, with those commands held, every derivative is zero
 (:func:`.machine.operating_point`); ``initialise(op)`` sets the state from ``op['meas']``.
+
+Schedule: ``step(t)`` integrates ``[t, t + T_ctrl]`` with the inputs sampled at ``t`` held (commands
+in the nominal frame, so the converter voltage turns with the frame inside the period; the grid
+phase is extrapolated with ``freq``); ``output('meas', t)`` is the state at ``t`` with the PCC voltage
+evaluated with the inputs of the period that ended at ``t``. ``|m| <= m_max`` is applied to both
+commands (counted in ``diagnostics()``).
+
+Limitations (stated, not hidden): the DC link is an ideal capacitor, so with held GSC commands and
+a collapsing grid it can discharge to 0 (the GSC diodes' rectifier clamp is not modelled: that ends
+in SimulationDiverged); in the third-order model the GSC choke stays dynamic (its current loop needs
+it) while the line is a phasor, so the choke's own DC-offset transient reaches the PCC voltage with
+the fundamental impedance; the third-order model and simplified model II are positive-sequence
+models (a negative-sequence source is applied to the former as is and ignored by the latter).
 """
 
 from __future__ import annotations
