@@ -20,7 +20,7 @@
     i_r_max: 1.1  # pu - rotor-side converter current limit (referred to the stator) [chosen: 10 % overload of a rated rotor current (~1 pu); 002 section II]
     m_max: 1.1547005383792517  # - - modulation-index limit (peak phase / (V_dc/2)); 2/sqrt(3) with SVPWM [002 section II: modulation limits; SVPWM linear range]
     model: full  # - - plant model detail: full order, simplified model I or II (000 section 3) [000 sections 2-3]
-    pll_bw_hz: 20.0  # Hz - PLL natural frequency w_n / (2 pi) [chosen: 10-30 Hz is the usual SRF-PLL range; well below the current loops (250 Hz)]
+    pll_bw_hz: 10.0  # Hz - PLL natural frequency w_n / (2 pi) [chosen: low end of the usual 10-30 Hz SRF-PLL range: with the default 0.1 pu line, 20 Hz sustains a PLL / current-loop oscillation in 0.2 pu dips (weak grid at low voltage)]
     pll_w_max: 1.1  # pu - upper limit of the PLL frequency [chosen: +-10 %]
     pll_w_min: 0.9  # pu - lower limit of the PLL frequency [chosen: +-10 % (grid-code frequency range is +-5 %)]
     pll_zeta: 0.707  # - - PLL damping ratio [chosen: 1/sqrt(2)]
@@ -136,6 +136,7 @@ gsc_controller:
     gsc_vdc_bw_hz: 30.0  # Hz - DC-voltage loop natural frequency [chosen: ~8x slower than the current loop]
     gsc_vdc_zeta: 0.8  # - - DC-voltage loop damping ratio [chosen]
     C_dc_tuning: 0.01  # F - DC-link capacitance the DC-voltage PI is tuned for (set equal to the plant's) [002 section III-D: 10 mF; MathWorks DFIG example: 10 mF]
+    gsc_v_filter_T: 0.01  # s - low-pass time constant of |v_g| in i_gd* = p* / |v_g| [chosen: the unfiltered division couples the DC loop to the PCC voltage it moves through the line and limit-cycles at 250 Hz in deep dips (0.2 pu); 10 ms also smooths the 100 Hz of unbalanced dips]
     gsc_decoupling: true  # - - w L_g cross-coupling compensation of 001 eq. 4 on/off [001 eq. 4]
 
 pitch_controller:

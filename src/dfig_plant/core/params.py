@@ -106,38 +106,46 @@ class Param:
 
 
 class Params(Mapping[str, Any]):
-    """Validated, read-only parameter values with attribute access (``p.Rs``)."""
+    """Validated, read-only parameter values with attribute access (``p.Rs``).
 
-    __slots__ = ("_values", "_where")
+    Values live in the instance ``__dict__`` so that attribute access in hot loops costs a plain
+    lookup; names of the Mapping methods are refused at validation.
+    """
+
+    RESERVED = frozenset({"get", "keys", "items", "values", "replace", "where"})
 
     def __init__(self, values: Mapping[str, Any], where: str) -> None:
-        object.__setattr__(self, "_values", dict(values))
-        object.__setattr__(self, "_where", where)
+        d = object.__getattribute__(self, "__dict__")
+        d.update(values)
+        d["_where_"] = where
+
+    @property
+    def where(self) -> str:
+        return self.__dict__["_where_"]
 
     def __getattr__(self, name: str) -> Any:
-        try:
-            return self._values[name]
-        except KeyError:
-            raise AttributeError(f"{self._where} has no parameter {name!r}") from None
+        raise AttributeError(f"{self.__dict__.get('_where_', '?')} has no parameter {name!r}")
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Params are read-only; use replace()")
 
     def __getitem__(self, key: str) -> Any:
-        return self._values[key]
+        if key == "_where_":
+            raise KeyError(key)
+        return self.__dict__[key]
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._values)
+        return (k for k in self.__dict__ if k != "_where_")
 
     def __len__(self) -> int:
-        return len(self._values)
+        return len(self.__dict__) - 1
 
     def __repr__(self) -> str:
-        return f"Params({self._where}: {self._values!r})"
+        return f"Params({self.where}: {dict(self)!r})"
 
     def replace(self, **changes: Any) -> "Params":
         """A copy with some values changed (not re-validated: use :func:`validate` for user input)."""
-        return Params({**self._values, **changes}, self._where)
+        return Params({**dict(self), **changes}, self.where)
 
 
 def validate(decl: Sequence[Param], values: Mapping[str, Any] | None, where: str,
@@ -159,6 +167,8 @@ def validate(decl: Sequence[Param], values: Mapping[str, Any] | None, where: str
                     + f"; known: {', '.join(sorted(by_name))}")
     out = {}
     for p in decl:
+        if p.name in Params.RESERVED:
+            raise ValueError(f"parameter name {p.name!r} is reserved")
         out[p.name] = p.check(values[p.name], where) if p.name in values else p.default
     return Params(out, where)
 
