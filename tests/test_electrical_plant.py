@@ -187,15 +187,13 @@ def test_torque_port_is_the_mech_period_average_not_a_point_sample():
 
 def test_dc_link_energy_equals_integrated_converter_power():
     """tau_dc (v_dc^2 - 1)/2 = int (p_gsc - p_rsc) dt with tau_dc = C V_dc^2 / S_b (000 eq. 5)."""
-    _, op, inputs = make(dict(model="simplified_1", fine_step=20e-6), 0.8, 0.5)
+    rates = Rates(20_000, 1_000_000, 10_000_000)                 # a sample every fine step
+    pl, op, inputs = make(dict(model="simplified_1", fine_step=20e-6), 0.8, 0.5, rates=rates)
     g = op["gsc_cmd"]
     inputs["gsc_cmd"] = g._replace(m_gq=g.m_gq - 0.01)           # lag the GSC voltage: power into the DC link
-    rates = Rates(20_000, 1_000_000, 10_000_000)
-    pl2 = ElectricalPlant(dict(model="simplified_1", fine_step=20e-6), rates)
-    pl2.initialise({**op, "grid": GRID, "mech": inputs["mech"]})
-    t, m = run(pl2, inputs, 0.02)
-    p = pl2.params
-    k_g, k_r = pl2._impl.k_g, pl2._impl.k_r
+    t, m = run(pl, inputs, 0.02)
+    p = pl.params
+    k_g, k_r = pl._impl.k_g, pl._impl.k_r
     v_dc = col(m, "v_dc")
     v_gc = (inputs["gsc_cmd"].m_gd + 1j * inputs["gsc_cmd"].m_gq) * k_g * v_dc
     v_r = (inputs["rsc_cmd"].m_rd + 1j * inputs["rsc_cmd"].m_rq) * k_r * v_dc
@@ -271,7 +269,7 @@ def test_simplified_2_dip_injects_the_transient_emf_reactive_current():
     V = np.hypot(col(m, "v_sd"), col(m, "v_sq"))
     k = np.argmax(t >= 0.1 + 1e-9)                               # first sample with the dipped source
     X_t = pl.mc.Ls_t
-    e0 = 1.0 * 0 + np.hypot(op["meas"].v_sd, op["meas"].v_sq)   # Q = 0 before: E = |v|
+    e0 = np.hypot(op["meas"].v_sd, op["meas"].v_sq)              # Q = 0 before the dip: E = |v|
     assert Q[k] / V[k] == pytest.approx((e0 - V[k]) / X_t, rel=0.05)
     assert Q[k] > 0.3                                            # over-excited response to the dip
     assert abs(Q[-1]) < 0.05 * Q[k]                              # back to Q_ref = 0 after ~10 T_E

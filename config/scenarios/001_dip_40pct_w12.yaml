@@ -6,7 +6,7 @@ scenario:
     name: 001_dip_40pct_w12
     description: "001: 40 % dip 0.05-0.15 s at 1.2 pu speed, constant torque"
     turbine: dfig_3mw
-    duration: 3.0            # s [chosen: 001 shows the two-mass oscillation for seconds]
+    duration: 4.0            # s [chosen: 001 section IV-A: the two-mass speed oscillates until t = 3.5 s]
     initial.speed: 1.2     # pu [001 section IV: 1.2 pu super- / 0.87 pu sub-synchronous]
     models: [simplified_1]
     variants: ["two_mass: drivetrain.shaft=two_mass", "one_mass: drivetrain.shaft=one_mass"]

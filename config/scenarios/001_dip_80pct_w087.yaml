@@ -6,7 +6,7 @@ scenario:
     name: 001_dip_80pct_w087
     description: "001: 80 % dip 0.05-0.15 s at 0.87 pu speed, constant torque"
     turbine: dfig_3mw
-    duration: 3.0            # s [chosen: 001 shows the two-mass oscillation for seconds]
+    duration: 12.0           # s [chosen: 001 section IV-B: sub-synchronous, oscillating until t = 11 s]
     initial.speed: 0.87     # pu [001 section IV: 1.2 pu super- / 0.87 pu sub-synchronous]
     models: [simplified_1]
     variants: ["two_mass: drivetrain.shaft=two_mass", "one_mass: drivetrain.shaft=one_mass"]

@@ -8,7 +8,8 @@ scenario:
     turbine: dfig_1p5mw
     duration: 6.0
     models: [simplified_1]
-    variants: ["stiff_2.1: drivetrain.K_s=2.1", "soft_0.3: drivetrain.K_s=0.3", "lumped: drivetrain.shaft=one_mass"]
+    variants: ["stiff_2.1: drivetrain.K_s=2.1", "soft_0.3: drivetrain.K_s=0.3", "lumped: drivetrain.shaft=one_mass",
+               "K_3.0: drivetrain.K_s=3.0"]   # K_3.0: upper end of the 002 eq. 3 range (1.44-4.55 Hz for 0.3-3)
     faults: ["balanced_dip at=1.0 residual=0.5 duration=0.3"]   # [chosen: 002 Fig. 6 fault does not fire the crowbar]
 /**:
   ros__parameters:

@@ -68,11 +68,16 @@ def carrier_half_period_steps(carrier_frequency: float, fine_step_ns: int) -> in
     half_ns = 0.5e9 / carrier_frequency
     n = round(half_ns / fine_step_ns)
     if n < 1 or abs(half_ns - n * fine_step_ns) > 1e-6 * half_ns:
+        hint = ""
+        if abs(half_ns - round(half_ns)) < 1e-6:       # suggest the largest whole-ns divisor <= the given step
+            k = max(1, math.ceil(half_ns / fine_step_ns))
+            while round(half_ns) % k:
+                k += 1
+            hint = f", e.g. {round(half_ns) // k * 1e-9:g} s"
         raise ParameterError(
             f"electrical_plant.fine_step = {fine_step_ns * 1e-9:g} s does not divide the carrier half period "
             f"1/(2 carrier_frequency) = {half_ns * 1e-9:g} s (carrier_frequency = {carrier_frequency:g} Hz); "
-            f"allowed: fine_step = {half_ns * 1e-9:g} s / n for an integer n >= 1, e.g. "
-            f"{half_ns * 1e-9 / max(1, round(half_ns / 20e3)):g} s")
+            f"allowed: that half period divided by an integer{hint}")
     return int(n)
 
 

@@ -27,6 +27,8 @@ DC chopper (optional): a resistor ``chopper_R`` (pu of ``V_dc,nom^2 / S_b``) acr
 
 from __future__ import annotations
 
+import math
+
 from .core import Param, require
 
 RESTART_STRATEGIES = ("fixed_delay", "voltage_recovery", "delay_after_clearance")
@@ -102,9 +104,9 @@ class CrowbarProtection:
         elif self.strategy == "voltage_recovery":
             due = t_s >= self.t_fire + self.min_time - eps and v_pcc_mag >= self.v_restart
         else:  # delay_after_clearance
-            if self.t_clear != self.t_clear and fault_active < 0.5 and v_pcc_mag >= self.v_restart:
+            if math.isnan(self.t_clear) and fault_active < 0.5 and v_pcc_mag >= self.v_restart:
                 self.t_clear = t_s
-            due = self.t_clear == self.t_clear and t_s >= self.t_clear + self.delay - eps
+            due = not math.isnan(self.t_clear) and t_s >= self.t_clear + self.delay - eps
         if due:
             self.active = False
             self.last_restart = t_s

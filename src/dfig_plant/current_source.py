@@ -38,6 +38,7 @@ from typing import Mapping
 from dfig_msgs_py import PORTS, Rates
 
 from .core import Bases, Param, SimulationDiverged, seconds
+from .machine import steady_machine
 
 PARAMS: tuple[Param, ...] = (
     Param("cs_T_i", 0.02, "s", "simplified_2: active-current lag time constant", low=0.0, high=10.0,
@@ -139,14 +140,9 @@ class CurrentSourcePlant:
         s = 1.0 - w_g
         P_s = self.P_s
         for _ in range(iterations):
-            i_s = -(complex(P_s, Q) / v).conjugate()
-            i_r = (v - complex(mc.Rs, mc.Ls) * i_s) / (1j * mc.Lm)
-            psi_r = mc.Lr * i_r + mc.Lm * i_s
-            p_r = ((mc.Rr * i_r + 1j * s * psi_r) * i_r.conjugate()).real
-            i_g2 = ((P - P_s) / V) ** 2
-            P_s = P + p_r + self.R_g * i_g2   # P = P_s + P_g, P_g = -(p_r + R_g |i_g|^2)
-        i_s = -(complex(P_s, Q) / v).conjugate()
-        i_r = (v - complex(mc.Rs, mc.Ls) * i_s) / (1j * mc.Lm)
+            p_r = steady_machine(mc, v, P_s, Q, s)[4]
+            P_s = P + p_r + self.R_g * ((P - P_s) / V) ** 2   # P = P_s + P_g, P_g = -(p_r + R_g |i_g|^2)
+        i_s, i_r = steady_machine(mc, v, P_s, Q, s)[:2]
         loss = (mc.Rs * (i_s.real ** 2 + i_s.imag ** 2) + mc.Rr * (i_r.real ** 2 + i_r.imag ** 2)
                 + self.R_g * ((P - P_s) / V) ** 2)
         self.P_s = P_s

@@ -111,14 +111,25 @@ class OperatingPoint(NamedTuple):
     iterations: int
 
 
+def steady_machine(mc: MachineConstants, v: complex, P_s: float, Q_s: float, s: float):
+    """Machine phasors for stator voltage ``v``, stator powers ``P_s``, ``Q_s`` (generator convention), slip ``s``.
+
+    ``i_s = -conj((P_s + j Q_s)/v)``; the stator equation with ``dpsi_s/dt = 0`` gives
+    ``i_r = (v - (Rs + j Ls) i_s)/(j Lm)``; the rotor equation with ``dpsi_r/dt = 0`` gives
+    ``v_r = Rr i_r + j s psi_r``. Returns ``(i_s, i_r, psi_r, v_r, p_r)`` with ``p_r = Re(v_r conj(i_r))``
+    the power into the rotor from the RSC.
+    """
+    i_s = -(complex(P_s, Q_s) / v).conjugate()
+    i_r = (v - complex(mc.Rs, mc.Ls) * i_s) / (1j * mc.Lm)
+    psi_r = mc.Lr * i_r + mc.Lm * i_s
+    v_r = mc.Rr * i_r + 1j * s * psi_r
+    return i_s, i_r, psi_r, v_r, (v_r * i_r.conjugate()).real
+
+
 def _residual(mc: MachineConstants, s: float, P: float, Q_s: float, v_th: complex, Z_l: complex, R_g: float,
               vd: float, vq: float, P_s: float, alpha: float):
     v = complex(vd, vq)
-    i_s = -(complex(P_s, Q_s) / v).conjugate()             # -v conj(i_s) = P_s + j Q_s
-    i_r = (v - complex(mc.Rs, mc.Ls) * i_s) / (1j * mc.Lm)  # stator equation with dpsi_s/dt = 0
-    psi_r = mc.Lr * i_r + mc.Lm * i_s
-    v_r = mc.Rr * i_r + 1j * s * psi_r                      # rotor equation with dpsi_r/dt = 0
-    p_r = (v_r * i_r.conjugate()).real                      # power into the rotor from the RSC
+    i_s, i_r, psi_r, v_r, p_r = steady_machine(mc, v, P_s, Q_s, s)
     i_g = alpha * v                                         # GSC at unity power factor: Q_g = 0
     v2 = vd * vd + vq * vq
     r_line = v - (v_th - Z_l * (i_s + i_g))
@@ -143,6 +154,9 @@ def operating_point(mc: MachineConstants, w_g: float, P: float, Q_s: float, v_th
     Unknowns ``(v_d, v_q, P_s, alpha)`` solved by Newton's method (finite-difference Jacobian; the
     residual is smooth and the start ``v = v_th``, ``P_s = P / w_g`` converges in 3-5 iterations).
     """
+    if abs(v_th) < 0.05:
+        raise ArithmeticError(f"electrical plant steady state: source voltage |v_th| = {abs(v_th):.3g} pu; "
+                              f"a steady operating point needs |v_th| >= 0.05 pu")
     s = 1.0 - w_g
     x = [v_th.real, v_th.imag, P / max(w_g, 0.2), 0.0]
     it = 0
@@ -193,11 +207,5 @@ def _solve4(a: list[list[float]], b: list[float]) -> list[float]:
     return x
 
 
-def transient_emf(mc: MachineConstants, psi_r: complex) -> complex:
-    """Third-order transient EMF ``E' = j (Lm/Lr) psi_r`` (002 section III-C), behind ``Rs + j Ls'``."""
-    return 1j * mc.kr * psi_r
-
-
-__all__ = ["MACHINE_ORDER", "PARAMS", "MachineConstants", "OperatingPoint", "operating_point", "check_order",
-           "currents_from_fluxes", "rotor_flux_rate", "stator_flux_rate", "electromagnetic_torque",
-           "transient_emf"]
+__all__ = ["MACHINE_ORDER", "PARAMS", "MachineConstants", "OperatingPoint", "operating_point", "steady_machine",
+           "check_order", "currents_from_fluxes", "rotor_flux_rate", "stator_flux_rate", "electromagnetic_torque"]
