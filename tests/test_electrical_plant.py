@@ -71,13 +71,14 @@ def test_no_drift_with_steady_commands(params, w_g, P):
 
 
 @pytest.mark.parametrize("params", SWITCHED, ids=_id)
-def test_no_drift_with_steady_commands_full_ripple_averaged(params):
+@pytest.mark.parametrize("w_g,P", [(0.8, 0.5), (1.2, 0.9)])
+def test_no_drift_with_steady_commands_full_ripple_averaged(params, w_g, P):
     """Switching model: control-instant samples averaged over each 20 ms fundamental period stay within
     2e-3 pu of the averaged equilibrium for 1 s. Not 1e-4: regular-sampled PWM's fundamental differs from
     the command by ~(w_b T_c/2)^2 ~ 1e-4, which the GSC choke (1/|Z| ~ 3 pu/pu) turns into ~4e-4 pu of
     current, and with held modulation indices the DC link is open loop (marginally unstable). A sign, frame
     or factor-2 error moves the state by > 0.05 pu."""
-    pl, op, inputs = make(params, 0.8, 0.5)
+    pl, op, inputs = make(params, w_g, P)
     x0 = np.array(op["meas"])
     _, m = run(pl, inputs, 1.0)
     win = m[:, STATE_FIELDS].reshape(-1, 100, len(STATE_FIELDS)).mean(axis=1)

@@ -216,7 +216,11 @@ class _Caller:
                                      "is the simulation running, with this namespace and ROS_DOMAIN_ID?")
             self.executor.spin_once(timeout_sec=0.05)
         future = c.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=max(0.0, deadline - time.monotonic()))
+        # spin_once until done, not spin_until_future_complete: in rclpy 7.1 the latter adds a done
+        # callback per inner iteration, each run later as a task, so call latency grows with the
+        # number of calls (20 ms after a few hundred); the response itself completes the future
+        while not future.done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, deadline - time.monotonic())))
         if not future.done():
             c.remove_pending_request(future)
             raise ServiceTimeout(f"service {service_name(key, ns)} did not answer within {timeout_s:g} s")
