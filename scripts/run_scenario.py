@@ -233,6 +233,10 @@ class Launch:
         plan = self.plan
         extra = int(bool(self.args.bag)) + int(bool(self.args.npz))
         expected = expected_graph(plan.scenarios, plan.factory, self.args.without, extra)
+        if self.args.bag:   # the recorder reports progress like a lockstep node: flow control for the bag
+            from dfig_msgs_py.services import RECORDER_NODE
+
+            expected = expected._replace(nodes=expected.nodes + (f"/{RECORDER_NODE}",))
         self.executor = EventsExecutor()
         self.coordinator = Coordinator(expected, plan.t_end_ns, plan.scenario.rates, realtime=plan.scenario.realtime)
         self.executor.add_node(self.coordinator)
@@ -299,7 +303,7 @@ class Launch:
     def run(self) -> int:
         from rclpy.task import Future
 
-        from dfig_msgs_py.lockstep import LockstepError
+        from dfig_msgs_py.lockstep import LockstepError, spin_until
         from dfig_plant.runner import ProgressBar
 
         co = self.coordinator
@@ -337,7 +341,7 @@ class Launch:
         timer = self.monitor.create_timer(0.2, supervise)
         co.start()
         try:
-            self.executor.spin_until_future_complete(done)
+            spin_until(self.executor, done)
         except LockstepError as exc:
             self.failure = str(exc)
             self.exit_code = EXIT_NODE

@@ -1,11 +1,12 @@
 """Fault services against a running injector node in its own process: accepted requests, every
 refusal reason, list/clear, the CLI, and a flood of 1,000 refused requests that neither stalls
 stepping nor changes the trajectory (the grid samples equal an in-process injector that only got
-the accepted requests)."""
+the accepted requests); and the launcher scheduling a scenario's faults through the service."""
 
 from __future__ import annotations
 
 import itertools
+import math
 import json
 import os
 import subprocess
@@ -41,10 +42,8 @@ def declarations(role: str):
 def check_names(scenario) -> None:
     from dfig_plant.core.params import validate
 
-    known = {p.name for p in GridFaultInjector.PARAMS} | {"model", "rates.control_period", "rates.mech_period",
-                                                         "rates.slow_period"}
-    validate(tuple(GridFaultInjector.PARAMS), {k: v for k, v in scenario.params[ROLE].items() if k not in known - {
-        p.name for p in GridFaultInjector.PARAMS}}, ROLE)
+    own = {k: v for k, v in scenario.params[ROLE].items() if k not in scenario.global_params}
+    validate(GridFaultInjector.PARAMS, own, ROLE)   # an unknown name is refused
 
 
 def construct(scenario, roles=None):
@@ -161,9 +160,15 @@ class Driver:
         self.node.destroy_node()
 
 
-def cli(env: dict[str, str], *args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, str(ROOT / "scripts" / "inject_fault.py"), *args], env=env,
-                          capture_output=True, text=True, timeout=60)
+def cli(env: dict[str, str], *args: str) -> subprocess.Popen:
+    """Start ``scripts/inject_fault.py`` (collect with :func:`done`)."""
+    return subprocess.Popen([sys.executable, str(ROOT / "scripts" / "inject_fault.py"), *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def done(p: subprocess.Popen) -> subprocess.CompletedProcess:
+    out, err = p.communicate(timeout=60)
+    return subprocess.CompletedProcess(p.args, p.returncode, out, err)
 
 
 @pytest.fixture(scope="module")
@@ -192,10 +197,12 @@ def session(tmp_path_factory):
     rclpy.init(context=ctx, domain_id=domain)
     drv = Driver(ctx)
     out: dict = {"env": env}
-    stamps = out["wall"] = {"start": time.monotonic()}
+    # requests whose answer does not depend on the sim time run concurrently with the rest
+    clis = {"cli_refused": cli(env, "--ns", "wt1", "--timeout", "30", "inject", "balanced_dip", "at=0.4",
+                               "residual=2", "duration=0.1"),
+            "cli_missing": cli(env, "--ns", "wt9", "--timeout", "1", "list")}
     try:
         drv.wait_connected(proc)
-        stamps["connected"] = time.monotonic()
         with FaultClient("wt1", ctx, timeout_s=30.0) as fc:
             out["A1"], out["A2"], out["A3"] = fc.inject(A1), fc.inject(A2), fc.inject(A3)
             out["refusals"] = {name: fc.inject(req) for name, (req, _) in REFUSALS_AT_0.items()}
@@ -206,31 +213,22 @@ def session(tmp_path_factory):
                 schedule_faults(["balanced_dip at=0.4 residual=3 duration=0.1"], ["wt1"], context=ctx)
             except ScenarioError as exc:
                 out["helper_refusal"] = str(exc)
-            out["cli_refused"] = cli(env, "--ns", "wt1", "inject", "balanced_dip", "at=0.4", "residual=2",
-                                     "duration=0.1")
-            out["cli_missing"] = cli(env, "--ns", "wt9", "--timeout", "1", "list")
             drv.run_to(200 * MS)
             out["past"] = fc.inject(PAST[0])
             out["list"] = fc.list()
-            stamps["before_cli"] = time.monotonic()
-            out["cli_list"] = cli(env, "list")
-            stamps["after_cli"] = time.monotonic()
+            out["cli_list"] = done(cli(env, "list"))
             drv.run_to(CLEAR_AT)
             out["clear"] = fc.clear()
             out["A5"] = fc.inject(A5)
 
             # the flood: 1,000 refused requests from another thread while time is granted in small chunks
             flood_replies: list = []
-            lat = out["lat"] = []
 
             def flood() -> None:
                 with FaultClient("wt1", ctx, timeout_s=30.0) as fc2:
                     for k in range(N_FLOOD):
-                        t0 = time.perf_counter()
                         flood_replies.append(fc2.inject(FLOOD[k % len(FLOOD)]))
-                        lat.append(time.perf_counter() - t0)
 
-            stamps["before_flood"] = time.monotonic()
             th = threading.Thread(target=flood)
             th.start()
             progress = []             # (horizon reached, flood replies so far)
@@ -243,11 +241,11 @@ def session(tmp_path_factory):
                 else:
                     drv.ex.spin_once(timeout_sec=0.05)
             th.join()
-            stamps["after_flood"] = time.monotonic()
             out["flood"], out["flood_progress"] = flood_replies, progress
             drv.run_to(END)
             out["final_list"] = fc.list()
         out["samples"] = list(drv.samples)
+        out.update({k: done(p) for k, p in clis.items()})
     finally:
         drv.close()
         rclpy.try_shutdown(context=ctx)
@@ -350,14 +348,31 @@ def test_trajectory_equals_in_process_injector_given_only_the_accepted_requests(
     assert got == reference_trajectory()                        # bitwise: refused requests changed nothing
 
 
-def test_zz_timing(session):
-    w = session["wall"]
-    print({k: round(v - w["start"], 2) for k, v in w.items()})
-    import statistics
-    lat = session["lat"]
-    print("lat median", statistics.median(lat), "max", max(lat), [round(x*1e3) for x in lat[150:260]], [round(x*1e3) for x in lat[-30:]])
-    print(session["flood_progress"][:5], session["flood_progress"][-5:], len(session["flood_progress"]))
-
-
 def test_node_ends_cleanly_on_sigint(session):
     assert session["returncode"] == 0, session["log"][-2000:]
+
+
+def test_scenario_faults_reach_an_injector_process_through_the_service(tmp_path):
+    """run_scenario.py --mode processes schedules the scenario's faults with schedule_faults();
+    the recorded grid shows them at their quantised times (graph: the injector alone)."""
+    from dfig_msgs_py.bags import read_port
+
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("scenario:\n  ros__parameters:\n    duration: 0.1\n"
+                        "    faults: ['balanced_dip at=0.02 residual=0.3 duration=0.01', "
+                        "'phase_jump at=0.05 angle_deg=-45']\n"
+                        "/**:\n  ros__parameters:\n    model: full\n")
+    env = dict(os.environ, **ros_environment(fresh_domain()),
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parent), os.environ.get("PYTHONPATH", "")]))
+    bag = tmp_path / "bag"
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "run_scenario.py"), str(scenario), "--mode",
+                        "processes", "--factory", "test_fault_service", "--bag", str(bag), "--quiet",
+                        "--domain-id", env["ROS_DOMAIN_ID"]], env=env, capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr[-3000:]
+    grid = read_port(bag, "wt1", "grid")
+    t = grid.t_ns
+    assert list(t) == list(range(0, 100 * MS + T, T))
+    dipped = t[grid["v_pos"] < 0.5]
+    assert (dipped[0], dipped[-1]) == (20 * MS, 30 * MS - T)
+    assert grid["phase"][t == 50 * MS - T][0] == 0.0
+    assert grid["phase"][t == 50 * MS][0] == pytest.approx(-math.pi / 4)

@@ -131,7 +131,7 @@ def test_sequence_components_rebuild_the_line_voltages():
         return mag * complex(math.cos(ang), math.sin(ang))
 
     shifts = (0.0, -2 * math.pi / 3, 2 * math.pi / 3)
-    published = [ph(s.v_pos, s.phase + sh) + ph(s.v_neg, s.phi_neg - sh) for sh in shifts]
+    published = [ph(s.v_pos, s.phase + sh) + ph(s.v_neg, -s.phi_neg - sh) for sh in shifts]
     dipped = [ph(r[k], shifts[k]) for k in range(3)]
     for k in range(3):
         line_pub = published[k] - published[(k + 1) % 3]
@@ -139,8 +139,28 @@ def test_sequence_components_rebuild_the_line_voltages():
         assert abs(line_pub - line_dip) < 1e-12
 
 
-@pytest.mark.parametrize("phases, phi", [("a", math.pi), ("b", -math.pi / 3), ("c", math.pi / 3)])
+def test_published_sequences_drive_the_plant_source_to_the_dipped_phase_voltages():
+    """dfig_plant.grid.thevenin_voltage of the published sample equals the Park vector of the
+    dipped three-phase set (phase b to 0.3, c to 0.8, with a 20 deg jump) at any grid angle."""
+    from dfig_plant.grid import thevenin_voltage
+
+    g = injector()
+    g.schedule("unbalanced_dip at=1 residual_b=0.3 residual_c=0.8 duration=0.1", 0)
+    g.schedule("phase_jump at=1 angle_deg=20", 0)
+    s = g.output("grid", S)
+    a = complex(-0.5, math.sqrt(3) / 2)
+    rot = complex(math.cos(s.phase), math.sin(s.phase))
+    phasors = (1.0 * rot, 0.3 * a * a * rot, 0.8 * a * rot)          # V_a, V_b, V_c of the dipped set
+    for theta in (0.0, 0.7, 2.0, -2.9):
+        e = complex(math.cos(theta), math.sin(theta))
+        v_abc = [(V * e).real for V in phasors]                         # instantaneous phase voltages
+        park = 2 / 3 * (v_abc[0] + a * v_abc[1] + a * a * v_abc[2]) / e
+        assert abs(thevenin_voltage(s.v_pos, s.phase, s.v_neg, s.phi_neg, theta) - park) < 1e-12
+
+
+@pytest.mark.parametrize("phases, phi", [("a", math.pi), ("b", math.pi / 3), ("c", -math.pi / 3)])
 def test_faulted_phase_sets_the_negative_sequence_angle(phases, phi):
+    # phi_neg = -arg V_2: the negative-sequence vector's angle at theta_s = 0 (dfig_plant.grid's form)
     g = injector()
     g.schedule(f"single_phase_dip at=1 phases={phases} residual=0 duration=0.1", 0)
     s = g.output("grid", S)
@@ -189,7 +209,7 @@ def test_negative_sequence_turns_with_the_drifting_source_phase():
     g.schedule("frequency_step at=1 freq_pu=1.01", 0)
     g.schedule("single_phase_dip at=2 residual=0.5 duration=0.1", 0)
     s = g.output("grid", 2 * S)
-    assert math.remainder(s.phi_neg - s.phase - math.pi, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+    assert math.remainder(s.phi_neg + s.phase + math.pi, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
 
 
 # --- time quantisation ---------------------------------------------------------------------------

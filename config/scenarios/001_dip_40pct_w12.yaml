@@ -9,7 +9,8 @@ scenario:
     duration: 4.0            # s [chosen: 001 section IV-A: the two-mass speed oscillates until t = 3.5 s]
     initial.speed: 1.2     # pu [001 section IV: 1.2 pu super- / 0.87 pu sub-synchronous]
     models: [simplified_1]
-    variants: ["two_mass: drivetrain.shaft=two_mass", "one_mass: drivetrain.shaft=one_mass"]
+    variants: ["two_mass: drivetrain.shaft=two_mass", "one_mass: drivetrain.shaft=one_mass",
+               "two_mass_Ds0: drivetrain.shaft=two_mass drivetrain.D_s=0.0"]   # Ds0: 001 Table I gives no shaft damping
     faults: ["balanced_dip at=0.05 residual=0.6 duration=0.1"]   # [001 section IV]
 /**:
   ros__parameters:

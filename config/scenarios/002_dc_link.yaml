@@ -8,7 +8,7 @@ scenario:
     models: [simplified_1]
     variants: ["C_10mF: electrical_plant.C_dc=0.01", "C_2mF: electrical_plant.C_dc=0.002",
                "stiff: electrical_plant.dc_link=stiff"]
-    faults: ["balanced_dip at=1.0 residual=0.3 duration=0.1"]   # [002 section III-D: 100 ms; depth chosen]
+    faults: ["balanced_dip at=1.0 residual=0.5 duration=0.1"]   # [002 section III-D: 100 ms; depth chosen: with 10 mF just below the RSC-blocking limit, as in 002 Fig. 10]
 /**:
   ros__parameters:
     model: simplified_1

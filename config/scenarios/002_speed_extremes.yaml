@@ -16,3 +16,7 @@ wind_source:
   ros__parameters:
     profile: constant
     v_mean: 6.0
+electrical_plant:
+  ros__parameters:
+    restart_strategy: delay_after_clearance   # [002 section IV-B: crowbar removed 500 ms after the fault clearance]
+    restart_delay: 0.5                        # s [002 section IV-B]

@@ -22,7 +22,7 @@ from __future__ import annotations
 import struct
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping, NamedTuple
+from typing import Any, Iterable, Iterator, NamedTuple
 
 import numpy as np
 
@@ -143,22 +143,24 @@ def _reader(path: str | Path):
 
 
 def bag_info(path: str | Path) -> BagInfo:
-    """Metadata of a bag: storage id, time range (log time = sim time), per-topic counts and QoS."""
-    import yaml
+    """Metadata of a bag: storage, time range (log time = sim time), per-topic counts and offered QoS
+    (as ``metadata.yaml`` spells them), custom data."""
+    from rosbags.rosbag2.metadata import dump_qos_v9
 
     p = Path(path)
     r = _reader(p)
     try:
-        meta = yaml.safe_load((p / "metadata.yaml").read_text())["rosbag2_bagfile_information"] if p.is_dir() else {}
-        qos = {t["topic_metadata"]["name"]: t["topic_metadata"].get("offered_qos_profiles") or []
-               for t in meta.get("topics_with_message_count", [])}
-        for k, v in qos.items():
-            if isinstance(v, str):
-                qos[k] = yaml.safe_load(v) or []
-        topics = {name: TopicInfo(t.msgtype or "", t.msgcount, qos.get(name, [])) for name, t in r.topics.items()}
-        return BagInfo(str(p), meta.get("storage_identifier", p.suffix.lstrip(".")), r.start_time,
-                       max(r.end_time - 1, r.start_time), r.message_count, topics,
-                       dict(meta.get("custom_data") or {}))
+        topics: dict[str, TopicInfo] = {}
+        for c in r.connections:
+            qos = dump_qos_v9(list(getattr(c.ext, "offered_qos_profiles", []) or []))
+            old = topics.get(c.topic)
+            topics[c.topic] = TopicInfo(c.msgtype, c.msgcount + (old.count if old else 0),
+                                        (old.qos if old else []) + [q for q in qos if not old or q not in old.qos])
+        storage = "sqlite3" if (p.suffix == ".db3" or (p.is_dir() and any(p.glob("*.db3")))) else "mcap"
+        meta = getattr(r.storage, "metadata", None)
+        custom = {str(k): str(v) for k, v in (getattr(meta, "custom", None) or {}).items()}
+        return BagInfo(str(p), storage, r.start_time, max(r.end_time - 1, r.start_time), r.message_count, topics,
+                       custom)
     finally:
         r.close()
 

@@ -394,6 +394,19 @@ class LockstepNode(Node):
 # --- entry point ---------------------------------------------------------------------------------
 
 
+def spin_until(executor: Any, future: Any = None, slice_s: float = 0.25, context: Any = None) -> None:
+    """Spin ``executor`` until ``future`` is done (never, if None) or the context shuts down.
+
+    Spins in time slices: rclpy 7.1's EventsExecutor does not run timers (and does not notice a
+    shutdown) in an untimed ``spin()`` / ``spin_until_future_complete(f)``.
+    """
+    from rclpy.task import Future
+
+    future = Future() if future is None else future
+    while rclpy.ok(context=context) and not future.done():
+        executor.spin_until_future_complete(future, timeout_sec=slice_s)
+
+
 def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """Init rclpy, build the node with ``make()``, spin it with the EventsExecutor; return an exit code.
 
@@ -411,7 +424,7 @@ def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int
         node = make()
         executor = EventsExecutor()
         executor.add_node(node)
-        executor.spin()
+        spin_until(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except DfigError as exc:
@@ -437,7 +450,7 @@ def main_for(node_cls: type, role: str | None = None) -> Callable[[Sequence[str]
     return main
 
 
-__all__ = ["DEFAULT_FACTORY", "LockstepError", "LockstepNode", "descriptor_for", "main_for", "run_node"]
+__all__ = ["DEFAULT_FACTORY", "LockstepError", "LockstepNode", "descriptor_for", "main_for", "run_node", "spin_until"]
 
 
 def main(args: Sequence[str] | None = None) -> None:

@@ -18,10 +18,10 @@ Kinds (``kind`` is the first word of a fault spec, see :func:`parse_fault`):
 
       V_1 = (V_a + a V_b + a^2 V_c) / 3,   V_2 = (V_a + a^2 V_b + a V_c) / 3
 
-  with ``v_pos = |V_1| v_grid``, ``v_neg = |V_2| v_grid``, ``phi_neg = arg V_2`` (relative to the
-  positive sequence). A single-phase dip to 0.5 gives ``v_pos = 2.5/3 = 0.833``, ``v_neg =
-  0.5/3 = 0.167``, ``phi_neg = pi``. The zero sequence is dropped: the turbine's three-wire,
-  delta-star transformer connection blocks it.
+  with ``v_pos = |V_1| v_grid``, ``v_neg = |V_2| v_grid`` and ``phi_neg = -(arg V_2 + phase)`` (see
+  below). A single-phase dip to 0.5 gives ``v_pos = 2.5/3 = 0.833``, ``v_neg = 0.5/3 = 0.167``,
+  ``phi_neg = pi`` (phase a; ``pi/3`` for phase b, ``-pi/3`` for c). The zero sequence is dropped:
+  the turbine's three-wire, delta-star transformer connection blocks it.
 * ``phase_jump`` (``angle_deg`` or ``angle_rad``, optional ``duration``): the source phase steps
   by the angle (and steps back at clear if a duration is given; otherwise it stays).
 * ``frequency_step`` (``freq_hz`` or ``freq_pu``, optional ``duration``): the source runs at the
@@ -31,14 +31,20 @@ Kinds (``kind`` is the first word of a fault spec, see :func:`parse_fault`):
 The ``grid`` port (one sample per control period, held until the next) means these phase
 voltages of the source, ``w_b = 2 pi f_nominal``::
 
-    v_a(t) = v_pos cos(w_b t + phase)          + v_neg cos(w_b t + phi_neg)
-    v_b(t) = v_pos cos(w_b t + phase - 2 pi/3) + v_neg cos(w_b t + phi_neg + 2 pi/3)
-    v_c(t) = v_pos cos(w_b t + phase + 2 pi/3) + v_neg cos(w_b t + phi_neg - 2 pi/3)
+    v_a(t) = v_pos cos(w_b t + phase)          + v_neg cos(w_b t - phi_neg)
+    v_b(t) = v_pos cos(w_b t + phase - 2 pi/3) + v_neg cos(w_b t - phi_neg + 2 pi/3)
+    v_c(t) = v_pos cos(w_b t + phase + 2 pi/3) + v_neg cos(w_b t - phi_neg - 2 pi/3)
 
-``phase`` already contains the frequency drift (a consumer must not integrate ``freq`` again) and
-``phi_neg`` is published including ``phase`` (the unbalanced set turns with the grid; 0 when
-``v_neg = 0``). In the nominal synchronous frame (angle ``w_b t``, amplitude-invariant Park, d on
-phase a) this is ``v_d + j v_q = v_pos e^{j phase} + v_neg e^{-j (2 w_b t + phi_neg)}``.
+i.e. as space vector in the nominal synchronous frame (angle ``theta_s = w_b t``,
+amplitude-invariant Park, d on phase a; the form :mod:`dfig_plant.grid` implements)::
+
+    v_d + j v_q = v_pos e^{j phase} + v_neg e^{j (phi_neg - 2 theta_s)}
+
+so ``phi_neg`` is the angle of the negative-sequence vector at ``theta_s = 0`` (0 when ``v_neg =
+0``). ``phase`` is exact at the sample time and already contains the accumulated frequency drift
+(a consumer may extrapolate it over the held sample by ``(freq - 1) w_b``, but must not accumulate
+``freq`` from sample to sample); ``phi_neg`` includes ``-phase``, so the unbalanced set turns with
+the source.
 
 Time quantisation: every start time is rounded to the nearest multiple of the control period ``T``
 (ties upward) and every duration separately to a whole number of periods, so ``clear = start +
@@ -501,7 +507,7 @@ class _Segment(NamedTuple):
     lo: int
     hi: int
     sample: tuple          # the constant part (phase at t = t0 when slope != 0)
-    phi_rel: float         # negative-sequence angle relative to the source phase
+    phi_rel: float         # arg V_2: negative-sequence phasor angle relative to the source phase
     phase_const: float
     k_rad_per_s: float     # w_b (f - 1) of the active frequency step, 0 if none
     t0: int                # its start
@@ -556,7 +562,8 @@ class GridFaultInjector:
             return s.sample
         phase = s.phase_const + s.k_rad_per_s * ((t_ns - s.t0) * 1e-9)
         v = s.sample
-        return GridSample(v.v_pos, v.v_neg, phase + s.phi_rel if v.v_neg else 0.0, phase, v.freq, v.fault_active)
+        return GridSample(v.v_pos, v.v_neg, -(phase + s.phi_rel) if v.v_neg else 0.0, phase, v.freq,
+                          v.fault_active)
 
     def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
         """Nothing to integrate: advance the sim time that requests are checked against."""
@@ -717,7 +724,7 @@ class GridFaultInjector:
                     freq, k, t0, active = f.freq_pu, kf, f.start_ns, 1.0
                 else:
                     phase += kf * ((f.clear_ns - f.start_ns) * 1e-9)
-        sample = GridSample(v_pos, v_neg, phase + phi_rel if v_neg else 0.0, phase, freq, active)
+        sample = GridSample(v_pos, v_neg, -(phase + phi_rel) if v_neg else 0.0, phase, freq, active)
         return _Segment(lo, hi, sample, phi_rel, phase, k, t0)
 
 

@@ -70,11 +70,23 @@ def check_wiring(components: Mapping[str, Component], rates: Rates) -> None:
                                      f"(producers: {producers})")
 
 
+def _check_sample(role: str, port: str, sample: tuple, t_ns: int) -> None:
+    """Raise :class:`SimulationDiverged` naming the first non-finite field of a published sample."""
+    for name, v in zip(PORTS[port].field_names, sample):
+        if not math.isfinite(v):
+            raise SimulationDiverged(f"{role} output {port}.{name}", float(v), t_ns * 1e-9)
+
+
 class Runner:
-    """Steps a set of components through the lockstep schedule and records their outputs."""
+    """Steps a set of components through the lockstep schedule and records their outputs.
+
+    With ``check_finite`` (default) every published sample is checked: a NaN or inf stops the run
+    with :class:`SimulationDiverged` naming the producer, port, field and sim time, before any
+    consumer sees it (the components' own bounds checks name the diverging state).
+    """
 
     def __init__(self, components: Mapping[str, Component], rates: Rates, record: bool = True,
-                 record_ports: tuple[str, ...] | None = None) -> None:
+                 record_ports: tuple[str, ...] | None = None, check_finite: bool = True) -> None:
         check_wiring(components, rates)
         self.components = dict(components)
         self.rates = rates
@@ -82,6 +94,7 @@ class Runner:
         self.latest: dict[str, tuple] = {}
         self.record = record
         self.record_ports = record_ports
+        self.check_finite = check_finite
         self._log: dict[str, tuple[list, list]] = {}
         self.step_time_s: dict[str, float] = {role: 0.0 for role in components}
         # per component: (period, [(port, port_period)], inputs)
@@ -98,6 +111,10 @@ class Runner:
             for port, pp in outs:
                 if t % pp == 0:
                     sample = c.output(port, t)
+                    if self.check_finite:
+                        x = sum(sample)
+                        if x - x:  # NaN or inf in a field (the sum of finite fields is finite)
+                            _check_sample(role, port, sample, t)
                     latest[port] = sample
                     if self.record and (self.record_ports is None or port in self.record_ports):
                         ts, vs = self._log.setdefault(port, ([], []))
@@ -132,8 +149,13 @@ class Runner:
                 if t % pp == 0 and self.record and (self.record_ports is None or port in self.record_ports):
                     ts, vs = self._log.setdefault(port, ([], []))
                     if not ts or ts[-1] != t:
+                        sample = c.output(port, t)
+                        if self.check_finite:
+                            x = sum(sample)
+                            if x - x:
+                                _check_sample(role, port, sample, t)
                         ts.append(t)
-                        vs.append(c.output(port, t))
+                        vs.append(sample)
 
     def trajectory(self) -> Trajectory:
         out: Trajectory = {}
@@ -174,13 +196,15 @@ class ProgressBar:
 
 
 def run(components: Mapping[str, Component], rates: Rates, duration_s: float, record: bool = True,
-        progress: bool = False, record_ports: tuple[str, ...] | None = None) -> Trajectory:
+        progress: bool = False, record_ports: tuple[str, ...] | None = None,
+        check_finite: bool = True) -> Trajectory:
     """Run the components for ``duration_s`` through the lockstep schedule; return the port samples.
 
-    A :class:`SimulationDiverged` raised by a component propagates with the samples recorded up to
-    that point attached as ``exc.trajectory``.
+    A :class:`SimulationDiverged` raised by a component (or by the finite check of a published
+    sample, see :class:`Runner`) propagates with the samples recorded up to that point attached as
+    ``exc.trajectory``.
     """
-    runner = Runner(components, rates, record=record, record_ports=record_ports)
+    runner = Runner(components, rates, record=record, record_ports=record_ports, check_finite=check_finite)
     t_end = int(round(duration_s * 1e9))
     t_end -= t_end % rates.control_ns
     bar = ProgressBar(t_end) if progress else None

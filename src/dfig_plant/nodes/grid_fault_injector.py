@@ -15,14 +15,13 @@ Run alone: ``python -m dfig_plant.nodes.grid_fault_injector --ros-args -r __ns:=
 
 from __future__ import annotations
 
-import sys
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping
 
 from rcl_interfaces.srv import SetParameters
 from std_srvs.srv import Trigger
 
 from dfig_msgs_py import services
-from dfig_msgs_py.lockstep import LockstepNode
+from dfig_msgs_py.lockstep import LockstepNode, main_for
 
 from ..core.errors import ScenarioError
 from ..faults import fmt_s
@@ -96,40 +95,7 @@ class GridFaultInjectorNode(LockstepNode):
         return d
 
 
-def main(args: Sequence[str] | None = None) -> None:
-    """Run the node until SIGINT/SIGTERM (exit 0), a bad parameter or scenario (2) or a lockstep
-    failure (1). Spins with a ``spin_once`` loop so that the services answer (see
-    :func:`dfig_plant.nodes.recorder.spin_until_shutdown`)."""
-    import rclpy
-    from rclpy.experimental import EventsExecutor
-
-    from dfig_msgs_py.lockstep import LockstepError
-
-    from ..core.errors import DfigError
-    from .recorder import spin_until_shutdown
-
-    rclpy.init(args=args)
-    node = None
-    rc = 0
-    try:
-        node = GridFaultInjectorNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        spin_until_shutdown(executor)
-    except KeyboardInterrupt:
-        pass
-    except DfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        rc = 2
-    except LockstepError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        rc = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(rc)
-
+main = main_for(GridFaultInjectorNode)
 
 if __name__ == "__main__":
     main()

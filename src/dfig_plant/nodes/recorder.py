@@ -6,9 +6,8 @@ CDR (no deserialisation). Choices:
 
 * storage MCAP (default) or sqlite3 (``storage``), rosbag2 format version 9, Jazzy typestore
   (message definitions and RIHS01 hashes), the publishers' offered QoS profiles per topic in
-  ``metadata.yaml`` (as discovered when the topic's first message arrives; where the discovered
-  reliability, durability and liveliness equal the topic table's profile, that profile, whose
-  history and depth discovery does not report);
+  ``metadata.yaml`` (as discovered when the topic's first message arrives; history and depth,
+  which discovery does not report, from the topic table when reliability and durability match);
 * log time = the message's ``header.stamp`` (``Clock.clock`` for ``/clock``) = simulation time,
   never wall time, so the bag's time axis is the simulation's;
 * port samples stamped after the run's end are not written (the bag covers ``[0, end]`` like the
@@ -19,9 +18,8 @@ CDR (no deserialisation). Choices:
   normal end the writer is closed (index, summary and ``metadata.yaml`` written);
 * completion: when every port topic that is fed (has a publisher or sent data) has its last
   sample, i.e. its next one (latest stamp + its sample spacing) would lie beyond the end, the bag
-  is closed and ``/recorder/status``
-  (Trigger, :mod:`dfig_msgs_py.services`) answers ``success = True`` with the counts; the
-  launcher waits for that before stopping the graph;
+  is closed and ``/recorder/status`` (Trigger, :mod:`dfig_msgs_py.services`) answers
+  ``success = True`` with the counts; the launcher waits for that before stopping the graph;
 * flow control: the recorder reports its progress (the oldest latest stamp over the fed port
   topics; the end time once complete) on ``/sim/status`` like a lockstep node
   (:func:`dfig_msgs_py.topics.pack_status`; its ``sub:`` entries list only topics with a
@@ -38,9 +36,8 @@ from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
@@ -241,9 +238,9 @@ class RecorderNode(Node):
         declared = rosbags_qos(topics.qos(key))
         for info in infos:
             q = rosbags_qos(info.qos_profile)
-            if (q.reliability, q.durability, q.liveliness) == (declared.reliability, declared.durability,
-                                                                 declared.liveliness):
-                q = declared  # the topic table's profile: same publisher QoS, with history and depth known
+            if q.history.name == "UNKNOWN" and (q.reliability, q.durability) == (declared.reliability,
+                                                                                   declared.durability):
+                q = q._replace(history=declared.history, depth=declared.depth)  # discovery does not report them
             if q not in seen:
                 seen.add(q)
                 out.append(q)
@@ -340,25 +337,13 @@ class RecorderNode(Node):
         super().destroy_node()
 
 
-def spin_until_shutdown(executor, context=None) -> None:
-    """Spin ``executor`` until the context shuts down (SIGINT, SIGTERM, ``rclpy.shutdown``).
-
-    A loop of ``spin_once``: with the rclpy 7.1 (Jazzy) wheels, ``EventsExecutor.spin()`` neither
-    answers service requests nor returns on SIGINT/SIGTERM, while ``spin_once`` does both.
-    """
-    from rclpy.executors import ExternalShutdownException
-
-    try:
-        while rclpy.ok(context=context):
-            executor.spin_once(timeout_sec=0.1)
-    except ExternalShutdownException:
-        pass
-
-
 def main(args: Sequence[str] | None = None) -> None:
     """Spin the recorder; the bag is closed on completion, Ctrl-C, SIGTERM or external shutdown.
     Exit code 0, or 2 on a bad parameter (the message says which)."""
+    from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
+
+    from dfig_msgs_py.lockstep import spin_until
 
     rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both shut the context down
     node = None
@@ -367,8 +352,8 @@ def main(args: Sequence[str] | None = None) -> None:
         node = RecorderNode()
         executor = EventsExecutor()
         executor.add_node(node)
-        spin_until_shutdown(executor)
-    except KeyboardInterrupt:
+        spin_until(executor)   # time-sliced: an untimed EventsExecutor.spin() misses services and signals
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, FileExistsError) as exc:
         print(f"error: {exc}", file=sys.stderr)
