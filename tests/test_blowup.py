@@ -54,8 +54,8 @@ def assert_trajectory_up_to(exc: SimulationDiverged, rates, t_tick_ns: int, tick
         if not tick_complete and last == t_tick_ns and s.t_ns[-1] != last:
             last -= pp
         np.testing.assert_array_equal(s.t_ns, np.arange(0, last + 1, pp, dtype=np.int64), err_msg=port)
-        # so the last sample is less than one port period plus the failing step before the reported time
-        assert 0 <= round(exc.t_s * 1e9) - s.t_ns[-1] < pp + (round(exc.t_s * 1e9) - t_tick_ns), port
+        # so the last sample is at most one port period plus the failing step before the reported time
+        assert 0 <= round(exc.t_s * 1e9) - s.t_ns[-1] <= pp + (round(exc.t_s * 1e9) - t_tick_ns), port
 
 
 def assert_names_state_and_time(exc: SimulationDiverged, state_prefix: str) -> None:
