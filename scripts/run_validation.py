@@ -2,13 +2,15 @@
 """Validation suite: run every paper case, compare with the papers, write docs/validation.md.
 
     run_validation.py [--quick] [--only PATTERN ...] [--out out/validation] [--in-process]
-                      [--reuse] [--report FILE] [--figures DIR] [--domain-id N] [--list]
+                      [--reuse] [--report FILE] [--figures DIR] [--mode composed|processes]
+                      [--domain-id N] [--list]
 
 Runs every scenario of ``config/scenarios/`` (except ``default.yaml``) once per model of its
 ``scenario.models`` and variant of its ``scenario.variants`` - through the ROS 2 node graph by
-default (``scripts/run_scenario.py --bag``, one process per run), or with ``--in-process`` in this
-process through :func:`dfig_plant.runner.run` (the same lockstep schedule, identical samples,
-several times faster). Then it analyses every run (:mod:`dfig_plant.analysis`), overlays the runs
+default (``scripts/run_scenario.py --bag`` in a subprocess per run: the coordinator and the nodes
+composed in one process, or one process per node with ``--mode processes``, and the bag recorder),
+or with ``--in-process`` in this process through :func:`dfig_plant.runner.run` (the same lockstep
+schedule, bit-identical samples, several times faster). Then it analyses every run (:mod:`dfig_plant.analysis`), overlays the runs
 of a case in one figure (``docs/figures/validation/<case>.png``), tabulates their differences
 (:func:`dfig_plant.analysis.report.compare`, 000 Table 1 style) and writes the report: per case
 the paper's figure or number, ours, the difference, and a comment on why they differ.
@@ -122,6 +124,34 @@ def _custom_data(job: Job) -> dict[str, str]:
             "dfig.overrides": json.dumps(list(job.overrides) + [f"global.model={job.model}"])}
 
 
+def simulate(job: Job, duration: float | None = None, extra: Sequence[str] = ()) -> RunResult:
+    """Run one job in-process (no files) and analyse it: what the regression tests use.
+    ``duration`` shortens the run, ``extra`` adds overrides."""
+    from dfig_plant.analysis.report import Options, analyse_run
+    from dfig_plant.analysis.runs import Run, bases_and_source
+    from dfig_plant.assembly import build_all
+    from dfig_plant.runner import run
+    from dfig_plant.scenario import load_scenario
+
+    job = Job(job.case, job.path, job.model, job.variant, tuple(job.overrides) + tuple(extra))
+    sc = load_scenario(job.path, job.overrides, model=job.model, duration=duration)
+    t0 = time.monotonic()
+    traj = run(build_all(sc), sc.rates, sc.duration_s)
+    res = RunResult(job, ok=True, wall_s=time.monotonic() - t0, sim_s=sc.duration_s, source="in-process")
+    res.run = Run.from_runner(traj)
+    res.bases, _ = bases_and_source(custom_data=_custom_data(job))
+    res.metrics = analyse_run(res.run, res.bases, Options())
+    return res
+
+
+def find_job(case: str, model: str | None = None, variant: str | None = None) -> Job:
+    """The suite's job of ``case`` (scenario name) with that model / variant."""
+    for j in discover([case])[0]:
+        if j.case == case and (model is None or j.model == model) and (variant is None or j.variant == variant):
+            return j
+    raise KeyError(f"no run {case} / {model} / {variant} in the suite")
+
+
 def run_in_process(job: Job, d: Path) -> float:
     """Run through :func:`dfig_plant.runner.run`; save the trajectory to ``d/traj.npz``."""
     from dfig_plant.assembly import build_all
@@ -141,7 +171,7 @@ def run_in_process(job: Job, d: Path) -> float:
     return sc.duration_s
 
 
-def run_graph(job: Job, d: Path, domain_id: int) -> float:
+def run_graph(job: Job, d: Path, domain_id: int, mode: str = "composed") -> float:
     """Run through the ROS graph: ``scripts/run_scenario.py --bag d/bag`` in a subprocess."""
     from dfig_plant.scenario import load_scenario
 
@@ -151,7 +181,7 @@ def run_graph(job: Job, d: Path, domain_id: int) -> float:
         shutil.rmtree(bag)
     d.mkdir(parents=True, exist_ok=True)
     cmd = [sys.executable, str(ROOT / "scripts" / "run_scenario.py"), str(job.path), "--model", job.model,
-           "--bag", str(bag), "--domain-id", str(domain_id)]
+           "--bag", str(bag), "--domain-id", str(domain_id), "--mode", mode]
     for ov in job.overrides:
         cmd += ["--set", ov]
     proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=None, text=True)
@@ -167,21 +197,22 @@ def load_run(job: Job, d: Path):
     from dfig_plant.analysis.runs import Run, Series, bases_and_source, read_bag
     from dfig_msgs_py.ports import PORTS
 
+    # bases from the job's own scenario + overrides (the bag's custom data names the scenario but, as
+    # run_scenario.py starts the recorder, not the --model / --set overrides)
+    bases, _ = bases_and_source(custom_data=_custom_data(job))
     if (d / "bag" / "metadata.yaml").exists():
-        data = read_bag(d / "bag", progress=False)
-        bases, _ = bases_and_source(custom_data=data.custom_data)
-        return data.run(), bases, "graph"
+        return read_bag(d / "bag", progress=False).run(), bases, "graph"
     npz = d / "traj.npz"
     if not npz.exists():
         raise FileNotFoundError(f"{d}: no bag/ and no traj.npz (run without --reuse)")
     with np.load(npz) as z:
         ports = sorted({k.split("/")[0] for k in z.files})
         series = {p: Series(z[f"{p}/t_ns"].astype(np.int64), PORTS[p].field_names, z[f"{p}/values"]) for p in ports}
-    bases, _ = bases_and_source(custom_data=_custom_data(job))
     return Run("wt1", series, source=str(npz)), bases, "in-process"
 
 
-def execute(jobs: Sequence[Job], out: Path, in_process: bool, reuse: bool, domain_id: int) -> list[RunResult]:
+def execute(jobs: Sequence[Job], out: Path, in_process: bool, reuse: bool, domain_id: int,
+            mode: str = "composed") -> list[RunResult]:
     """Run (or reuse) every job, then read and analyse it. Progress on stderr."""
     from dfig_plant.analysis.report import Options, analyse_run
 
@@ -197,7 +228,7 @@ def execute(jobs: Sequence[Job], out: Path, in_process: bool, reuse: bool, domai
         t0 = time.monotonic()
         try:
             if not (reuse and have):
-                res.sim_s = run_in_process(job, d) if in_process else run_graph(job, d, domain_id)
+                res.sim_s = run_in_process(job, d) if in_process else run_graph(job, d, domain_id, mode)
                 res.wall_s = time.monotonic() - t0
                 (d / "timing.json").write_text(json.dumps({"wall_s": res.wall_s, "sim_s": res.sim_s,
                                                            "how": how}) + "\n")
@@ -292,6 +323,23 @@ class Ctx:
 
     def intervals(self, r: RunResult, key: str = "crowbar") -> list[list[float | None]]:
         return list(r.metrics.get(f"{key}_intervals") or [])
+
+    def crowbar_text(self, r: RunResult) -> str:
+        """Crowbar intervals with what fired each: rotor over-current (i_r) or DC over-voltage (v_dc)."""
+        iv = self.intervals(r)
+        if not iv:
+            return "never"
+        m = r.run.series["meas"]
+        i_thr = float(self.param(r, "electrical_plant", "crowbar_i_threshold"))
+        v_thr = float(self.param(r, "electrical_plant", "crowbar_v_dc_max"))
+        out = []
+        for a, b in iv:
+            sel = (m.t >= a - 0.001) & (m.t <= a + 1e-9)
+            i_r, v_dc = m.field("i_r_mag")[sel], m.field("v_dc")[sel]
+            why = ("i_r" if i_r.size and i_r.max() >= 0.97 * i_thr else
+                   "v_dc" if v_dc.size and v_dc.max() >= 0.97 * v_thr else "after restart")
+            out.append(f"{g(a, 4)}-{'end' if b is None else g(b, 4)} s ({why})")
+        return ", ".join(out)
 
 
 def win(t: np.ndarray, y: np.ndarray, t0: float | None = None, t1: float | None = None):
@@ -409,13 +457,6 @@ def dif(ours: float | None, paper: float | None, nd: int = 3, rel: bool = True) 
     return s
 
 
-def ivs(iv: Sequence[Sequence[float | None]]) -> str:
-    """Crowbar / blocking intervals as text."""
-    if not iv:
-        return "never"
-    return ", ".join(f"{g(a, 4)}-{'end' if b is None else g(b, 4)} s" for a, b in iv)
-
-
 # =============================================================================================
 # The cases: what the paper reports (data), and the analysis that measures ours
 # =============================================================================================
@@ -441,19 +482,17 @@ CASES: dict[str, dict[str, Any]] = {
                                   "DFIG speed limit (002: 1.2 pu), so its base is not the synchronous speed. Ours follows the "
                                   "002 MPT curve: 6 m/s is held at 1018 rpm (0.679 pu, 002 point B).",
             "speed:simplified_2": "Same operating point as simplified I: both share the mechanics and the MPT controller.",
-            "speed:err": "Ours agree more closely than 000's: both simplified models solve the same steady operating "
-                         "point, and the losses modelled in sim II (stator + rotor copper from the transient-EMF "
-                         "current source) are very close to sim I's.",
-            "speed:spread": "Includes the full switching model. Its PWM ripple averages out over 1 s.",
+            "speed:err": "Ours agree to rounding. Every model starts from one steady-state solution of the same machine "
+                         "equations (dfig_plant.initial), and sim II's current source reproduces that steady state. "
+                         "000 built its models separately in PSCAD, hence its errors of 0.001 pu.",
+            "speed:spread": "Includes the full switching model. Its PWM ripple averages out over the 1 s window.",
             "i_grid_kA:simplified_1": "Our current is higher at 6 m/s: the 575 V MathWorks set (reference_data.md) needs "
                                       "1.2x the current of the 690 V that 000's 0.1866 kA at 0.223 MW implies.",
             "i_grid_kA:simplified_2": "As simplified I.",
-            "i_grid_kA:err": "Sim II injects the stator + GSC current directly, so its losses differ only in the machine "
-                             "resistances: the difference stays well below 000's 0.0105 kA.",
+            "i_grid_kA:err": "As for the speed: one steady-state solution for both models.",
             "i_grid_kA:spread": "Issue-2 bound: 0.7 % of the rated current S/(sqrt(3) V) = 1.674 kA.",
-            "P:simplified_1": "At 6 m/s ours is 6 % lower: the Cp curve (MathWorks, Cp max 0.48) and the rotor radius "
-                              "(33.5 m) come from reference_data.md / 002, not from 000 (which does not give them). At "
-                              "10 m/s ours is ~1 MW against 000's 1.025 MW.",
+            "P:simplified_1": "Ours is a few % lower. 000 gives neither its Cp curve nor its rotor size. Ours are the "
+                              "MathWorks Cp (max 0.48, reference_data.md) and a 33.5 m rotor sized to the 002 MPT curve.",
             "P:simplified_2": "As simplified I.",
             "P:err": "Well inside 000's 0.0109-0.012 MW.",
             "P:spread": "Issue-2 bound: 0.8 % of 1.5 MW = 0.012 MW.",
@@ -485,8 +524,10 @@ CASES: dict[str, dict[str, Any]] = {
                  "text extraction.",
         "paper": {"P_rated_MW": 1.5, "w_max": 1.2},
         "comments": {
-            "P_end": "The pitch PI holds the speed at 1.2 pu. The MPT curve asks for P_max = 0.9 pu of 1.667 MVA = 1.5 MW "
-                     "there, and the pitch loop is still settling after 35 s.",
+            "P_end": "P is held at P_max = 1.5 MW while the speed is above 1.2 pu. When the speed settles back to "
+                     "1.2 pu (~37 s), P dips ~1 % and recovers only slowly: the pitch PI (w_ref 1.2 pu) and the MPT "
+                     "high-speed PI (mppt_w_max 1.2 pu) act on the same speed error, so the power/pitch split is "
+                     "barely determined (reported to the controls owner).",
             "w_end": "Speed limit 1.2 pu from 002 (000 gives none).",
             "w_peak": "The speed overshoots while the 10 deg/s-rate-limited servo (0.5 s) pitches the blades. 000's "
                       "Fig. 6 cannot be read for a number.",
@@ -508,8 +549,9 @@ CASES: dict[str, dict[str, Any]] = {
         "comments": {
             "v_pcc": "The dip is applied to the grid source behind the 0.1 pu line reactance. The PCC voltage is a little "
                      "lower than the 20 % residual because the DFIG draws reactive current while the crowbar is in.",
-            "crowbar": "000 does not mention a crowbar. Ours fires on the 2 pu rotor current at the dip and again at "
-                       "recovery (002's protection, on in every 1.5 MW case). Sim II has no rotor circuit, so no crowbar.",
+            "crowbar": "000 does not mention a crowbar. Ours (002's protection, on in every 1.5 MW case) fires on DC "
+                       "over-voltage at the dip and on rotor over-current at the recovery. Sim II has no rotor circuit, "
+                       "so no crowbar.",
             "rms_P": "As 000 says, sim I follows the full model closely (same machine equations, averaged converters), "
                      "while sim II has no stator/rotor flux dynamics and no crowbar. So it misses the transients at the "
                      "dip and at recovery.",
@@ -537,23 +579,25 @@ CASES: dict[str, dict[str, Any]] = {
             "P_second": "Second maximum of the 20 ms average after clearance.",
             "w_peak": "Ours rises less than 001's in the 40 % dip. At 0.6 pu voltage our RSC still reaches the torque "
                       "it needs within its 1.1 pu current limit (chosen; 001 gives no limit), so the generator hardly "
-                      "accelerates. The 80 % dip, where the torque collapses, comes close to 001 (see next case).",
-            "osc_until": "Time at which the envelope of the two-mass speed oscillation (20 ms average, shaft mode) falls "
-                         "below 5 % of its largest swing. Our mode (1.64 Hz, 001 Table I data; reference_data.md formula "
-                         "1.63 Hz) is damped only by D_s and the MPT loop.",
-            "one_mass_restored": "Time from which the one-mass speed stays within 10 % of its largest deviation from the "
-                                 "pre-fault value (20 ms average). Above 1.2 pu the MPT curve is flat at P_max, and a 0.1 Hz "
-                                 "speed PI brings the speed back, so any overspeed decays slowly.",
+                      "accelerates. The 80 % dip, where the torque collapses, comes close to 001 (next case).",
+            "osc_until": "When the envelope of the torsional-torque oscillation (20 ms average) falls below 5 % of its "
+                         "largest swing. The mode is 001's: 1.64 Hz, against 1.63 Hz from the reference_data.md formula "
+                         "with the Table I data. 001 gives no shaft damping. With D_s = 1.5 pu (MathWorks) and the MPT "
+                         "speed PI acting above 1.2 pu, our mode dies out early. With D_s = 0 it lasts past the end of "
+                         "the run, as in 001.",
+            "one_mass_restored": "Time from which the one-mass speed (20 ms average) stays within 0.001 pu of its pre-fault "
+                                 "value. At 40 % our one-mass speed barely moves (largest deviation in brackets), for the "
+                                 "reason given under the peak speed.",
             "T_shaft_extreme": "001's sign convention and base for the torsional torque are not stated (a negative value "
                                "for a generating turbine). Ours is the shaft torque in pu of S_rated / w_mech, positive "
                                "when driving the generator. We give the extremes and the largest deviation from the "
                                "pre-fault torque.",
             "Q_effect": "001: 'the reactive power has been rarely affected by different shaft system modeling'. Ours "
                         "agrees (20 ms averages).",
-            "flux_mode": "Not in 001. At 1.2 pu speed our P, Q and i_r keep a 50 Hz (in the synchronous frame) "
-                         "stator-flux oscillation for seconds after the dip. It is slower than the passive stator time "
-                         "constant Ls/(w Rs) = 1.38 s of the 001 machine (Rs 0.0071 pu) because the RSC current control "
-                         "removes damping at super-synchronous speed. At 0.87 pu it decays within ~0.5 s.",
+            "flux_mode": "Not in 001 (its figures are lost). After the dip our P, Q and i_r carry the stator-flux natural "
+                         "mode, at 50 Hz in the synchronous frame. It decays a little slower than the passive stator time "
+                         "constant L_s/(w_b R_s) = 1.38 s of the 001 machine (R_s 0.0071 pu), since our RSC control has "
+                         "no flux-damping term. This is what puts the raw P peaks above 001's.",
         },
     },
     "001_dip_80pct_w12": {
@@ -569,8 +613,9 @@ CASES: dict[str, dict[str, Any]] = {
             "P_second": "Second maximum of the 20 ms average after clearance.",
             "w_peak": "With 20 % voltage the torque collapses and the generator mass alone (H_g 0.5 s) takes the "
                       "surplus, so the two-mass peak is close to 001's 1.24 pu.",
-            "osc_until": "001: 'at t = 3.5 s the angular speed of rotor is not restored to steady operation'. The "
-                         "envelope criterion is as in the 40 % case.",
+            "osc_until": "001: 'at t = 3.5 s the angular speed of rotor is not restored to steady operation'. Ours is "
+                         "still oscillating at the end of the run too, with either shaft damping (criterion as in the "
+                         "40 % case).",
             "one_mass_restored": "The one-mass speed rises to ~1.205 pu and then returns slowly through the speed PI "
                                  "above 1.2 pu (see 40 % case). 001 says nothing about the one-mass model at 80 %.",
             "T_shaft_extreme": "See the 40 % case for the sign convention.",
@@ -591,11 +636,11 @@ CASES: dict[str, dict[str, Any]] = {
             "P_peak": "001 gives no number here: 'rarely affected' by the shaft model, as ours.",
             "P_second": "",
             "w_peak": "",
-            "osc_until": "Ours decays faster than 001's (zeta ~0.1 against 001's ~0.01 that oscillating for 11 s implies). "
-                         "Below synchronous speed the MPT curve is steep (P* = k w^3, dP*/dw = 3 P/w), so the speed "
-                         "swing feeds back into the electrical torque and damps the shaft mode. 001 does not give its "
-                         "power-reference law or the shaft damping D_s (ours: 1.5 pu, MathWorks).",
-            "one_mass_restored": "",
+            "osc_until": "001 gives no shaft damping D_s. With the MathWorks D_s = 1.5 pu, D_s alone gives zeta = 0.08 "
+                         "(D_s/2 (1/2H_t + 1/2H_g) / w_n) and the mode dies by ~3 s. With D_s = 0 only the electrical "
+                         "damping is left (zeta ~0.03) and the oscillation lasts until ~9 s, close to 001's 11 s.",
+            "one_mass_restored": "Our one-mass speed stays within 0.001 pu throughout: at 40 % the RSC keeps its torque "
+                                 "(see 001_dip_40pct_w12).",
             "T_shaft_extreme": "",
             "Q_effect": "",
             "flux_mode": "",
@@ -608,9 +653,7 @@ CASES: dict[str, dict[str, Any]] = {
         "intro": "001 studies 40 %/80 % dips at 1.2 pu and a 40 % dip at 0.87 pu. This fourth combination has no "
                  "paper values: our numbers only.",
         "paper": {},
-        "comments": {"osc_until": "001's conclusion ('at low speed the variation time of the generator speed and the "
-                                  "torsional torque may be longer') is not borne out here: see the 40 % sub-synchronous "
-                                  "case."},
+        "comments": {"osc_until": "No paper value. As at 40 %, the shaft damping D_s decides how long the mode lasts."},
     },
     # --- 002 ------------------------------------------------------------------------------
     "002_mpt_points": {
@@ -629,8 +672,8 @@ CASES: dict[str, dict[str, Any]] = {
                      "0.01 pu friction), so the equilibrium sits lower on the curve. 002 calls its own model "
                      "'accurate within 2.5 %' of the manufacturer's table.",
             "C_P": "The electrical power at C is the aerodynamic 1.2 MW minus the losses.",
-            "D_P": "At D the speed is at the 1.2 pu limit and the MPT curve asks for P_max = 1.5 MW, but the wind gives "
-                   "slightly less than that after losses at 11.45 m/s (ours reaches rated at ~11.6 m/s).",
+            "D_P": "At D the speed is at the 1.2 pu limit and the MPT curve asks for up to P_max = 1.5 MW. At 11.45 m/s, "
+                   "after losses, our rotor delivers slightly less, so the pitch is still at 0.",
             "D_rpm": "Speed limit 1.2 pu = 1800 rpm (002 section IV-A).",
             "rotor_share": "GSC (rotor) power over stator power at D: -slip = 0.2 at 1.2 pu speed, less the rotor "
                            "copper loss.",
@@ -647,7 +690,9 @@ CASES: dict[str, dict[str, Any]] = {
         "paper": {"rpm_6": 1018.0, "rpm_10_5": 1782.0, "w_max": 1.2, "P_rated_MW": 1.5},
         "comments": {
             "rpm_6": "On the ramp the rotor lags the quasi-steady point by its inertia (0.105 m/s per s).",
-            "rpm_10_5": "Lags the steady 1756 rpm of 002_mpt_points and is below 002's 1782 rpm for the reason given there.",
+            "rpm_10_5": "The rotor lags the steady 1756 rpm of 002_mpt_points: the MPT controller accelerates it only with "
+                        "the surplus aerodynamic torque. The steady value is below 002's 1782 rpm for the reason given "
+                        "there.",
             "w_peak": "The speed overshoots the 1.2 pu limit while the pitch starts to act (servo 0.5 s, PI on speed).",
             "P_above": "Mean over the winds above 13 m/s.",
             "beta_25": "The MathWorks Cp approximation needs ~32 deg at 25 m/s (the scenario raises beta_max to 35 deg). "
@@ -655,8 +700,6 @@ CASES: dict[str, dict[str, Any]] = {
             "beta_monotonic": "002 sees the pitch angle drop at high wind with its Cp approximation (A1)-(A2), which is "
                               "lost in the extraction. The MathWorks approximation we use does not show this: our pitch "
                               "rises monotonically.",
-            "rotor_share": "Rotor (GSC) power over stator power at rated: sim II has no rotor circuit, so it is taken "
-                           "from the steady simplified-I run at point D (002_mpt_points).",
         },
     },
     "002_shaft_stiffness": {
@@ -674,8 +717,11 @@ CASES: dict[str, dict[str, Any]] = {
                           "They give the same mode to within 1.5 %.",
             "f:stiff_2.1": "002's value at 2.1 pu is derived from its range (f ~ sqrt(K_s)).",
             "f:K_3.0": "",
-            "amp": "Amplitude of the generator-speed oscillation at the shaft mode over 3 s after clearing (FFT, "
-                   "20 ms average). 002: the softer shaft oscillates 'with lower frequency and higher magnitude'.",
+            "amp": "Largest envelope value of the 20 ms averaged generator speed after clearing. Without the crowbar, "
+                   "the fault and its clearing hit the generator with short electrical torque swings (the stator-flux "
+                   "transient). A short swing excites every shaft about alike, so our first swings hardly depend on "
+                   "K_s. 002's magnitudes cannot be read from the lost figure. The soft shaft is better damped: D_s "
+                   "gives the same decay rate at every stiffness, so a lower frequency means a higher damping ratio.",
             "lumped": "002: for a stiff shaft the lumped-mass model 'can be applied without loss of accuracy'. Largest "
                       "|speed difference| to the 2.1 pu shaft after the fault (20 ms averages).",
         },
@@ -691,9 +737,14 @@ CASES: dict[str, dict[str, Any]] = {
         "paper": {},
         "comments": {
             "P_osc": "Amplitude of the shaft-mode component (0.5-5 Hz) of P (20 ms average) from 0.2 s after clearing "
-                     "to the end.",
+                     "to the end. Small in all three: our 10 Hz power loop holds P on P*, and P* sees the shaft mode only "
+                     "through the speed. Ordered as in 002: from the speed > filtered wind (through the speed PI) > "
+                     "filtered speed.",
             "w_recover": "Time after clearing until the speed stays within 10 % of its largest deviation from the "
-                         "pre-fault value (20 ms average).",
+                         "pre-fault value (20 ms average). Unlike 002, our filtered_wind source tracks the optimal speed "
+                         "k v with a speed PI (mppt.py), which pulls the speed back fast. 002's P*(v) has no speed "
+                         "feedback, so its rotor slows down only through the aerodynamic torque. With the 1 s filtered "
+                         "speed P* lags, so the speed returns slowest.",
             "P_after": "Largest P (20 ms average) in the first second after clearing.",
         },
     },
@@ -709,12 +760,12 @@ CASES: dict[str, dict[str, Any]] = {
                  "report).",
         "paper": {"beta_max": 6.0, "P_aero_drop": 0.30, "w_rise": 0.03},
         "comments": {
-            "beta_max": "Our fault (0.3 s at 20 % residual; 002 gives neither) accelerates the rotor less than 002's.",
-            "P_aero_drop": "The Cp model matters: pitching the MathWorks Cp at lambda ~ 7 loses less power per degree "
-                           "than 002's (A1)-(A2).",
-            "w_rise": "Largest speed rise with constant wind power (002: 3 %).",
-            "T_drop": "With constant power the torque falls as 1/w: 1/(1 + speed rise) - 1.",
-            "P_rise": "With constant torque the power rises with the speed: T_m x w.",
+            "beta_max": "002 gives neither its fault (depth, duration) nor its pitch gains. Ours: 0.3 s at 20 % residual "
+                        "(chosen) and the MathWorks pitch gains, so the overspeed and the pitch excursion are smaller.",
+            "P_aero_drop": "Follows from the smaller pitch excursion. The Cp model also differs (002's (A1)-(A2) is lost).",
+            "w_rise": "Largest rise of the turbine speed with constant wind power (002: 3 %).",
+            "T_drop": "With constant power the turbine torque falls as 1/w_t.",
+            "P_rise": "With constant torque the power rises with the turbine speed, T_m w_t.",
         },
     },
     "002_machine_order": {
@@ -732,9 +783,9 @@ CASES: dict[str, dict[str, Any]] = {
             "first_swing": "Change of the electromagnetic torque (generator convention) in the first 10 ms of the fault. "
                            "Positive = braking the rotor harder.",
             "w_drop": "Lowest speed in the first 100 ms of the fault minus the pre-fault speed.",
-            "i_r_peak": "With the fault at the source and the crowbar set at 2 pu, both models fire the crowbar at the "
-                        "dip. The third-order model's rotor current jumps without the flux transient and peaks higher at "
-                        "the voltage recovery, as 002 Fig. 9 reports for the third-order model.",
+            "i_r_peak": "The third-order model's rotor current jumps without the flux transient and peaks higher, as 002 "
+                        "Fig. 9 reports for the third-order model. The crowbar fires in both (what fired each insertion "
+                        "is in the crowbar row).",
             "crowbar": "",
         },
     },
@@ -749,13 +800,14 @@ CASES: dict[str, dict[str, Any]] = {
                  "model.",
         "paper": {},
         "comments": {
-            "v_dc_peak": "Our fault depth (residual 0.3 at the source, chosen) is deeper than 002's. Both capacitors reach "
-                         "the 1.3 pu over-voltage limit within ~5 ms and the crowbar fires. The stiff link cannot rise.",
-            "i_r_peak": "Stiff DC: the rotor voltage stays within m_max x 1 pu, so the current rises to the 2 pu "
-                        "threshold and fires the crowbar on over-current instead.",
-            "crowbar": "Fired in all three: on DC over-voltage with 10 and 2 mF, on rotor over-current with the stiff "
-                       "link. 002's finer tuning of the fault to just avoid blocking is not reproduced.",
-            "P_diff": "002: 'minor influence'. Largest |P difference| (20 ms average) from 0.1 s after clearing.",
+            "v_dc_peak": "Fault depth chosen as in 002: 10 mF stays just below the protection (residual 0.5 at the "
+                         "source). 2 mF charges faster and reaches the 1.3 pu DC over-voltage limit, as 002 warns.",
+            "i_r_peak": "With a stiff link the rotor voltage stays within m_max x 1 pu and the rotor current peaks just "
+                        "below the 2 pu crowbar threshold. 002: with stiff dc voltage 'one may fail to predict crowbar "
+                        "protection', with a 0.5 % margin.",
+            "crowbar": "Only the 2 mF link blocks the RSC, on DC over-voltage, as in 002 Fig. 10.",
+            "P_diff": "Largest P difference (20 ms average) from 0.1 s after clearing. Stiff vs 10 mF is minor, as 002 "
+                      "says. 2 mF differs by its 200 ms of RSC blocking.",
         },
     },
     "002_crowbar_resistance": {
@@ -771,9 +823,9 @@ CASES: dict[str, dict[str, Any]] = {
             "R_0": "Shorted rotor: the machine stays an induction generator drawing ~2.4 Mvar, and the PCC voltage never "
                    "reaches the 0.9 pu restart level, so our RSC never restarts. The speed and power swing grows: "
                    "unstable, as in 002, but without the restart attempts.",
-            "R_2Rr": "Ours restarts at the first attempt: the rotor transient at our restart (current references ramped "
-                     "from the measured currents, integrators reset) stays below the 2 pu limit. 002's restart "
-                     "procedure is not described in detail.",
+            "R_2Rr": "Ours restarts at the first attempt. Our RSC restarts bumplessly from the measured rotor currents "
+                     "(rsc.py), so the transient stays below the 2 pu limit. 002 does not describe its restart "
+                     "procedure.",
             "R_20Rr": "As 002: recovers and restarts at the first attempt.",
         },
     },
@@ -807,13 +859,14 @@ CASES: dict[str, dict[str, Any]] = {
                  "the deviation from synchronous speed'.",
         "paper": {"P_min_MW": -1.0, "Q_min_Mvar": -2.5},
         "comments": {
-            "P_cb": "Mean active power while the crowbar is in and the fault is on (negative = absorbed). Our fault "
-                    "(residual 0.1 at the source, chosen) leaves a lower PCC voltage than 002's 'distant' fault. The "
-                    "induction-machine power scales with v^2.",
-            "Q_cb": "Mean reactive power in the same window (negative = absorbed).",
-            "Q_after": "Most reactive power absorbed between the clearance and the RSC restart, where the voltage is back "
-                       "and the machine runs as a crowbar-loaded induction machine. This is the 002 Fig. 13 situation "
-                       "(Q depends on the slip).",
+            "P_after": "Between the clearance and the restart the voltage is back and the machine is an induction machine "
+                       "loaded by the crowbar. At 0.68 pu (32 % slip) it motors and absorbs ~1 MW, as in 002. At 1.2 pu "
+                       "it generates.",
+            "Q_after": "Similar at both speeds, as 002 says. Ours absorbs less than 002's 2.5 Mvar: with the suite's "
+                       "20 Rr crowbar (002 Fig. 13 does not give its resistance) the rotor circuit is mostly resistive.",
+            "during": "Our fault (residual 0.1 at the source, chosen) leaves ~0.05 pu at the PCC, so little power flows "
+                      "while it lasts.",
+            "restart": "",
         },
     },
 }
@@ -940,7 +993,7 @@ def an_000_dip_20pct(c: Ctx, paper: Mapping[str, Any]) -> list[Row]:
     rows.append(Row("v_pcc", "PCC voltage during the dip (mean) [pu]", "grid drops to 0.2",
                     "; ".join(f"{MODEL_NAMES[m]} {g(vmins[m], 3)}" for m in models), "", value=vmins))
     rows.append(Row("crowbar", "crowbar inserted [s]", "- (not described)",
-                    "; ".join(f"{MODEL_NAMES[m]}: {ivs(c.intervals(c.get(m)))}" for m in models if m != "simplified_2")
+                    "; ".join(f"{MODEL_NAMES[m]}: {c.crowbar_text(c.get(m))}" for m in models if m != "simplified_2")
                     + ("; sim II: no rotor circuit" if "simplified_2" in models else ""), ""))
     if "full" in models:
         t_end = r0.run.t_range[1]
@@ -1043,9 +1096,11 @@ def an_001(c: Ctx, paper: Mapping[str, Any]) -> list[Row]:
     d1 = res["one_mass"]
     rows.append(Row("one_mass_restored", "one-mass: speed back within 0.001 pu of pre-fault at t [s] (largest "
                     "deviation [pu])", g(paper.get("one_mass_restored")),
-                    f"{g(d1['restored'], 3)} ({g(d1['w_dev'], 2)})" if math.isfinite(d1["restored"])
+                    (f"never leaves the band ({g(d1['w_dev'], 2)})" if d1["restored"] <= te + 1e-9 else
+                     f"{g(d1['restored'], 3)} ({g(d1['w_dev'], 2)})") if math.isfinite(d1["restored"])
                     else f"not within the run ({g(d1['w_dev'], 2)})",
-                    dif(d1["restored"], paper.get("one_mass_restored")), value=d1["restored"]))
+                    "" if d1["restored"] <= te + 1e-9 else dif(d1["restored"], paper.get("one_mass_restored")),
+                    value=d1["restored"]))
     rows.append(Row("T_shaft_extreme", "two-mass: torsional torque min / max after the dip (pre-fault) [pu]",
                     g(paper.get("T_shaft_extreme")), f"{g(Tmin, 3)} / {g(Tmax, 3)} ({g(T0, 3)})",
                     f"largest deviation {g(max(T0 - Tmin, Tmax - T0), 3)} pu", value=[Tmin, Tmax]))
@@ -1138,11 +1193,15 @@ def an_002_shaft_stiffness(c: Ctx, paper: Mapping[str, Any]) -> list[Row]:
                         "measured (eq. 3 with our H)", g(fp, 3), f"{g(f_meas, 4)} ({g(f_form, 4)})",
                         f"{dif(f_meas, fp)}; vs our eq. 3 {100 * (f_meas / f_form - 1):+.1f} %",
                         value=[f_meas, f_form]))
+        from dfig_plant.analysis import metrics as M
+
         tw, w = c.avg(r, "speed")
-        amp[lab] = band_amplitude(tw, w, 0.5, 10.0, tc, tc + 3.0)[1]
-    rows.append(Row("amp", "speed oscillation amplitude at the shaft mode [pu]", "soft: higher",
-                    "; ".join(f"{k} {g(a, 3)}" for k, a in amp.items()),
-                    ("soft higher" if amp.get("soft_0.3", 0) > amp.get("stiff_2.1", math.inf) else "soft lower")
+        _, env = M.envelope(tw, w, f_meas, tc, None)
+        amp[lab] = (float(env.max()) if env.size else math.nan, M.damping_ratio(tw, w, f_meas, tc, None))
+    rows.append(Row("amp", "generator-speed oscillation after clearing: largest swing [pu] (damping ratio)",
+                    "soft: lower frequency, higher magnitude",
+                    "; ".join(f"{k} {g(a, 3)} ({g(z, 2)})" for k, (a, z) in amp.items()),
+                    ("soft higher" if amp["soft_0.3"][0] > amp["stiff_2.1"][0] else "soft not higher")
                     if "soft_0.3" in amp and "stiff_2.1" in amp else "", value=amp))
     if c.has(variant="lumped") and c.has(variant="stiff_2.1"):
         rl, rs = c.get(variant="lumped"), c.get(variant="stiff_2.1")
@@ -1225,7 +1284,7 @@ def an_002_machine_order(c: Ctx, paper: Mapping[str, Any]) -> list[Row]:
             osc50=band_amplitude(tP, P, 40.0, 60.0, te + 0.02, tc)[1],
             swing=mean(tT, Te, te, te + 0.01) - T0, wdrop=vmin(tw, w, te, te + 0.1)[0] - w0,
             ir=vmax(ti, ir, te)[0], ir_dip=vmax(ti, ir, te, te + 0.05)[0], ir_rec=vmax(ti, ir, tc, tc + 0.05)[0],
-            cb=ivs(c.intervals(r)))
+            cb=c.crowbar_text(r))
     expect = {"osc50": "5th: visible; 3rd: none", "first_swing": "5th: positive", "w_drop": "5th: speed drops",
               "i_r_peak": "3rd can be higher"}
     out = [
@@ -1252,7 +1311,7 @@ def an_002_dc_link(c: Ctx, paper: Mapping[str, Any]) -> list[Row]:
         tv, vdc = c.sig(r, "v_dc_V")
         ti, ir = c.sig(r, "i_r")
         ta, Pa = c.avg(r, "P")
-        res[r.job.variant] = dict(vdc=vmax(tv, vdc, te)[0], ir=vmax(ti, ir, te)[0], cb=ivs(c.intervals(r)),
+        res[r.job.variant] = dict(vdc=vmax(tv, vdc, te)[0], ir=vmax(ti, ir, te)[0], cb=c.crowbar_text(r),
                                   dP=float(np.max(np.abs(np.interp(tr, ta, Pa) - Pr)[tr >= tc + 0.1])))
     return [
         Row("v_dc_peak", "largest DC voltage [V] (limit 1.3 x 1150 = 1495 V)", "2 mF: may trip the over-voltage protection",
@@ -1281,7 +1340,7 @@ def _protection_rows(c: Ctx, expect: Mapping[str, str], extra_key: str | None = 
         ok = bool(blocked) and blocked[-1][1] is not None
         rows.append(Row(r.job.variant, f"{r.job.variant}: crowbar in [s]; RSC restarts at [s]; PCC voltage after "
                         "clearance (0.4 s mean) / at the end [pu]", expect.get(r.job.variant, "-"),
-                        f"{ivs(c.intervals(r))}; {', '.join(g(x, 4) for x in restart) or 'never'}; "
+                        f"{c.crowbar_text(r)}; {', '.join(g(x, 4) for x in restart) or 'never'}; "
                         f"{g(v_after, 3)} / {g(v_end, 3)}",
                         ("restarted" if ok else "not restarted") + f", {len(blocked)} blocking(s)",
                         value={"restarts": restart, "n_block": len(blocked), "v_after": v_after, "v_end": v_end}))
@@ -1601,7 +1660,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--reuse", action="store_true", help="analyse the runs already in --out instead of running them")
     p.add_argument("--report", help="report file (default docs/validation.md, OUT/validation.md when partial)")
     p.add_argument("--figures", help="figure folder (default docs/figures/validation, OUT/figures when partial)")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph runs (default: derived from the pid)")
+    p.add_argument("--mode", choices=("composed", "processes"), default="composed",
+                   help="graph runs: all nodes in one process (default) or one process per node")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph runs (default: 100 + pid %% 25)")
     p.add_argument("--list", action="store_true", help="list the runs and exit")
     a = p.parse_args(argv)
     if a.domain_id is not None and not 0 <= a.domain_id <= 232:
@@ -1626,9 +1687,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     partial = bool(args.quick or args.only)
     report = Path(args.report) if args.report else (out / "validation.md" if partial else DOCS / "validation.md")
     figdir = Path(args.figures) if args.figures else (out / "figures" if partial else DOCS / "figures" / "validation")
-    domain = args.domain_id if args.domain_id is not None else 100 + os.getpid() % 100
+    # 100..124: clear of the ranges the test suite draws from (tests/test_fault_service.py 130-229,
+    # tests/test_validation.py 10-92)
+    domain = args.domain_id if args.domain_id is not None else 100 + os.getpid() % 25
     t0 = time.monotonic()
-    results = execute(jobs, out, args.in_process, args.reuse, domain)
+    results = execute(jobs, out, args.in_process, args.reuse, domain, args.mode)
     print("analysing the cases ...", file=sys.stderr, flush=True)
     by_case: dict[str, list[RunResult]] = {}
     for r in results:
@@ -1640,7 +1703,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if err:
             print(f"  {name}: {err}", file=sys.stderr)
     wall = time.monotonic() - t0
-    how = "in-process (dfig_plant.runner)" if args.in_process else "through the ROS 2 graph (run_scenario.py --bag)"
+    sources = {r.source for r in results if r.ok}
+    how = ("through the ROS 2 graph (run_scenario.py --bag)" if sources == {"graph"} else
+           "in-process (dfig_plant.runner)" if sources == {"in-process"} else
+           "partly through the ROS 2 graph, partly in-process" if sources else "-")
     if args.reuse:
         how += ", analysed from the stored runs (--reuse)"
     cmd = "scripts/run_validation.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))

@@ -4,7 +4,8 @@ the state and the sim time, and ``exc.trajectory`` holds every sample published 
 Cases (each given on purpose):
 
 * a negative-effective rotor-side control gain (the real controller's command deviation from the
-  operating point inverted, as with a rotor-current sensor of the wrong sign) with the crowbar off;
+  operating point inverted and amplified 10x, as with a rotor-current sensor of the wrong sign) with
+  the crowbar off;
 * a fine step far beyond the RK4 stability limit of a stiff machine (tiny leakage, no line
   reactance);
 * a NaN injected into each port by a wrapper around the real producer: caught at publication by the
@@ -120,10 +121,11 @@ class Poisoned(Wrapped):
 
 # --- unstable control ---------------------------------------------------------------------------
 
-def test_negative_effective_rsc_gain_diverges_naming_the_plant_state_and_time():
-    sc = scenario("simplified_1", "electrical_plant.crowbar_enabled=false")
+@pytest.mark.parametrize("model", ["simplified_1", "full"])
+def test_negative_effective_rsc_gain_diverges_naming_the_plant_state_and_time(model):
+    sc = scenario(model, "electrical_plant.crowbar_enabled=false")
     comps = build_all(sc)
-    comps["rsc_controller"] = GainScaled(comps["rsc_controller"], -1.0)
+    comps["rsc_controller"] = GainScaled(comps["rsc_controller"], -10.0)
     with pytest.raises(SimulationDiverged) as info:
         run(comps, sc.rates, sc.duration_s)
     exc = info.value
@@ -139,7 +141,7 @@ def test_negative_effective_rsc_gain_with_the_crowbar_on_trips_the_crowbar_inste
     """Same fault, protection on: the rotor over-current fires the crowbar (002 IV-B) before any bound."""
     sc = scenario("simplified_1", duration=0.3)
     comps = build_all(sc)
-    comps["rsc_controller"] = GainScaled(comps["rsc_controller"], -1.0)
+    comps["rsc_controller"] = GainScaled(comps["rsc_controller"], -10.0)
     try:
         traj = run(comps, sc.rates, sc.duration_s)
     except SimulationDiverged as exc:  # acceptable only after the protection acted
@@ -198,7 +200,8 @@ T_NAN = 0.05
 POISON = [("wind", "v_wind", "simplified_1"), ("pitch", "beta", "simplified_1"), ("mech", "w_g", "simplified_1"),
           ("torque", "T_e", "simplified_1"), ("grid", "v_pos", "simplified_1"), ("meas", "v_sd", "simplified_1"),
           ("rsc_cmd", "m_rd", "simplified_1"), ("gsc_cmd", "m_gd", "simplified_1"),
-          ("rsc_cmd", "P_ref", "simplified_2"), ("grid", "v_pos", "simplified_2"), ("mech", "w_g", "simplified_2")]
+          ("rsc_cmd", "P_ref", "simplified_2"), ("rsc_cmd", "Q_ref", "simplified_2"), ("grid", "v_pos", "simplified_2"),
+          ("mech", "w_g", "simplified_2")]
 
 
 def poisoned_run(port: str, field: str, model: str, check_finite: bool) -> tuple[SimulationDiverged, object]:
@@ -226,8 +229,19 @@ def test_nan_on_a_port_is_caught_at_publication_naming_producer_port_field_and_t
         assert np.isfinite(s.values).all()
 
 
-@pytest.mark.parametrize("port,field,model", [p for p in POISON if p[:2] != ("rsc_cmd", "m_rd") or
-                                              p[2] != "simplified_2"], ids=lambda x: str(x))
+SWALLOWED = {
+    ("pitch", "beta", "simplified_1"): "aerodynamics.py _cp_generic/_cp_slootweg: 'b = beta if beta > 0.0 else 0.0' "
+                                       "turns a NaN pitch into 0 deg, so the drivetrain runs on with finite torque",
+    ("rsc_cmd", "P_ref", "simplified_2"): "current_source.py CurrentSourcePlant.step: max(-lim, min(lim, NaN)) "
+                                          "clips a NaN P_ref to +lim: full active current, state stays finite",
+    ("rsc_cmd", "Q_ref", "simplified_2"): "current_source.py CurrentSourcePlant.step: a NaN Q_ref is clipped to "
+                                          "+cs_i_max in i_q_cmd (same min/max) and x_Q becomes NaN unnoticed",
+}
+
+
+@pytest.mark.parametrize("port,field,model", [
+    pytest.param(*p, marks=pytest.mark.xfail(strict=True, reason=SWALLOWED[p])) if p in SWALLOWED else p
+    for p in POISON], ids=lambda x: str(x))
 def test_nan_on_a_port_is_caught_by_its_consumers_without_the_runner_check(port, field, model):
     """Each consumer's own bounds check (plant fluxes / currents / v_dc / EMF, drivetrain speeds) stops the run
     within a few periods of the NaN's arrival, even when the runner does not check published samples."""

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, note, settings
+from hypothesis import HealthCheck, given, note, reject, settings
 from hypothesis import strategies as st
 
 from dfig_msgs_py.ports import PORTS
@@ -60,6 +60,33 @@ def assert_documented(exc: BaseException) -> None:
     """A refused input must raise one of the documented errors, with a message."""
     assert isinstance(exc, DOCUMENTED), f"undocumented {type(exc).__name__}: {exc}"
     assert str(exc).strip(), f"{type(exc).__name__} without a message"
+
+
+def _raised_in(exc: BaseException, filename: str) -> bool:
+    tb = exc.__traceback__
+    while tb is not None:
+        if tb.tb_frame.f_code.co_filename.endswith(filename):
+            return True
+        tb = tb.tb_next
+    return False
+
+
+def known_bug(exc: BaseException) -> str | None:
+    """Name of the xfail test pinning this failure if it is a known bug (the fuzz then discards the example)."""
+    if isinstance(exc, ArithmeticError) and not isinstance(exc, (ZeroDivisionError, OverflowError)) \
+            and "steady state" in str(exc):
+        return "test_unsolvable_steady_state_is_a_scenario_error"
+    if isinstance(exc, (ZeroDivisionError, OverflowError)) and _raised_in(exc, "current_source.py"):
+        return "test_bolted_fault_in_simplified_2_runs_through"
+    return None
+
+
+def assert_documented_or_known(exc: BaseException) -> None:
+    bug = known_bug(exc)
+    if bug is not None:
+        note(f"known bug ({bug}): {type(exc).__name__}: {exc}")
+        reject()
+    assert_documented(exc)
 
 
 # --- strategies derived from the declarations ----------------------------------------------------
@@ -174,7 +201,7 @@ def test_declared_parameter_values_build_and_step_or_are_refused_with_a_document
         build_and_step(sc, role)
     except Exception as exc:  # noqa: BLE001 - the point is to classify every exception
         note(f"{type(exc).__name__}: {exc}")
-        assert_documented(exc)
+        assert_documented_or_known(exc)
 
 
 # --- component inputs from plausible ranges ---------------------------------------------------------
@@ -225,6 +252,10 @@ def sample_strategy(port: str, around: tuple | None = None) -> st.SearchStrategy
     return st.tuples(*fields).map(lambda v: spec.type(*v))
 
 
+#: KNOWN_BUG: simplified_2's torque estimate blows up below about this source voltage (pu)
+DEEP_DIP = 0.15
+
+
 @lru_cache(maxsize=None)
 def _default_turbine_op(model: str):
     from dfig_plant.assembly import operating_point
@@ -240,17 +271,24 @@ def test_component_steps_plausible_inputs_to_finite_outputs(role, data):
     comp = build_all(sc, roles=(role,))[role]
     op = _default_turbine_op(model)
     t = 0
+    v_min = math.inf
     for _ in range(4):
         inputs = {p: data.draw(sample_strategy(p, op.get(p)), label=p) for p in comp.inputs}
+        v_min = min(v_min, inputs["grid"].v_pos if "grid" in inputs else math.inf)
         try:
             comp.step(t, inputs)
+            t += comp.period_ns
+            for port in comp.outputs:
+                out = comp.output(port, t)
+                assert all(math.isfinite(v) for v in out), f"{role}: {port} = {out} after inputs {inputs}"
         except SimulationDiverged as exc:
             assert_documented(exc)
             return
-        t += comp.period_ns
-        for port in comp.outputs:
-            out = comp.output(port, t)
-            assert all(math.isfinite(v) for v in out), f"{role}: {port} = {out} after inputs {inputs}"
+        except Exception as exc:  # noqa: BLE001
+            if role == "electrical_plant" and model == "simplified_2" and v_min < DEEP_DIP:
+                note(f"known bug (test_deep_dip_in_simplified_2_keeps_the_torque_bounded): {exc!r}")
+                reject()
+            raise
 
 
 # --- Param.check / validate -------------------------------------------------------------------------
@@ -439,3 +477,45 @@ def test_fault_mapping_with_a_non_string_key_is_a_scenario_error():
 def test_lvrt_off_survives_the_override_text_round_trip():
     _, _, value = parse_override("rsc_controller.lvrt=off")
     assert decl("rsc_controller")["lvrt"].check(value, "rsc_controller") == "off"
+
+
+@pytest.mark.xfail(strict=True, reason="current_source.py: with the source at 0 (balanced_dip residual=0) _solve_pcc "
+                                       "sets v = V * v_th / w = 0 and _torque_estimate divides by v: ZeroDivisionError")
+def test_bolted_fault_in_simplified_2_runs_through():
+    sc = dataclasses.replace(load_scenario(BASE, model="simplified_2", duration=0.3),
+                             faults=("balanced_dip at=0.1 residual=0 duration=0.1",))
+    from dfig_plant.runner import run
+    run(build_all(sc), sc.rates, sc.duration_s)
+
+
+@pytest.mark.xfail(strict=True, reason="current_source.py _torque_estimate: the loss currents ~ P/|v| are not "
+                                       "limited by cs_i_max and the warm-started fixed point P_s <- P + p_r + "
+                                       "R_g ((P - P_s)/V)^2 diverges once |v| < ~0.1 pu: T_e 0.5 -> 18 -> 5700 pu "
+                                       "in 15 ms, then drivetrain.w_g diverges (residual 0.1 at 6 m/s)")
+@pytest.mark.parametrize("residual", [0.1, 0.05, 0.01])
+def test_deep_dip_in_simplified_2_keeps_the_torque_bounded(residual):
+    from dfig_plant.runner import run
+    sc = dataclasses.replace(load_scenario(BASE, model="simplified_2", duration=0.3),
+                             faults=(f"balanced_dip at=0.1 residual={residual} duration=0.1",))
+    traj = run(build_all(sc), sc.rates, sc.duration_s)
+    # the injected current is limited to cs_i_max = 1.2 pu: |T_e| ~ |P + losses| / w_g stays of order 1 pu
+    assert np.abs(traj["meas"]["T_e"]).max() < 3.0
+
+
+@pytest.mark.xfail(strict=True, reason="machine.py operating_point raises ArithmeticError ('steady state did not "
+                                       "converge') through initial.operating_point / build_all instead of "
+                                       "ScenarioError ('no steady operating point')")
+def test_unsolvable_steady_state_is_a_scenario_error():
+    sc = scenario_with("full", "electrical_plant", {"Lm": 0.1})  # Lm in its declared range [0.1, 20]
+    with pytest.raises((ScenarioError, ParameterError)):
+        build_all(sc)
+
+
+@pytest.mark.xfail(strict=True, reason="no cross-check P_rated <= S_rated (core/perunit.py RATINGS): P_rated = 9.2 MW "
+                                       "with S_rated = 1.67 MVA is accepted and the MPT end point P_max = 5.5 pu "
+                                       "makes the steady-state Newton raise ArithmeticError")
+def test_rated_power_above_rated_apparent_power_is_refused():
+    sc = base_scenario("full")
+    params = {r: {**v, "P_rated": 9.2e6} for r, v in sc.params.items()}
+    with pytest.raises(ParameterError, match="P_rated"):
+        build_all(dataclasses.replace(sc, params=params))

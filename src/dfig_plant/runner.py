@@ -118,8 +118,9 @@ class Runner:
                     latest[port] = sample
                     if self.record and (self.record_ports is None or port in self.record_ports):
                         ts, vs = self._log.setdefault(port, ([], []))
-                        ts.append(t)
-                        vs.append(sample)
+                        if not ts or ts[-1] != t:  # already recorded by publish_only when resuming
+                            ts.append(t)
+                            vs.append(sample)
         for role, c, period, _, ins in self._plan:
             if t % period:
                 continue

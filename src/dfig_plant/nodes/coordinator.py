@@ -49,8 +49,9 @@ def expected_graph(scenarios: Mapping[str, Any], factory: Any, without: Iterable
                    extra_subscribers: int = 0) -> ExpectedGraph:
     """The graph of turbines ``scenarios`` (namespace -> Scenario) built by ``factory``.
 
-    Roles in ``without`` are replaced by user nodes: they are not expected to report, but their
-    ports are (someone must publish their outputs and consume their inputs).
+    Roles in ``without`` are replaced by user nodes: they are not expected to report and their
+    inputs are not counted (a replacement may read fewer ports), but their outputs are still
+    required (every consumer's subscription needs a matched publisher).
     ``extra_subscribers``: non-stepping subscribers of every port that must be matched before the
     start (recorders, probes).
     """
@@ -69,7 +70,7 @@ def expected_graph(scenarios: Mapping[str, Any], factory: Any, without: Iterable
                 topic = topics.port_topic(ns, port)
                 ports.append(topic)
                 counts.setdefault(topic, extra_subscribers)
-            for port in c.inputs:
+            for port in (c.inputs if role not in without else ()):
                 topic = topics.port_topic(ns, port)
                 counts[topic] = counts.get(topic, extra_subscribers) + 1
     return ExpectedGraph(tuple(nodes), counts, tuple(ports))
@@ -80,7 +81,7 @@ class Coordinator(Node):
 
     def __init__(self, expected: ExpectedGraph, t_end_ns: int, rates: Rates, *, realtime: bool = False,
                  speed: float = 1.0, window_s: float = 0.5, rt_tolerance_s: float = 0.05,
-                 node_name: str = "coordinator", **node_kwargs: Any) -> None:
+                 settle_s: float = 0.3, node_name: str = "coordinator", **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
         self.expected = expected
         self.t_end_ns = int(t_end_ns)
@@ -91,6 +92,8 @@ class Coordinator(Node):
         self.quantum_ns = rates.slow_ns if w >= rates.slow_ns else rates.control_ns
         self.window_ns = max(self.quantum_ns, w - w % self.quantum_ns)
         self.rt_tolerance_ns = int(rt_tolerance_s * 1e9)
+        self.settle_s = float(settle_s)
+        self._ok_since: float | None = None
         self.phase = "handshake"
         self.failure: str | None = None
         self.status: dict[str, topics.Status] = {}
@@ -132,7 +135,16 @@ class Coordinator(Node):
         return out
 
     def handshake_ok(self) -> bool:
-        return self.phase in ("handshake", "ready") and not self.missing()
+        """Nothing missing, continuously for ``settle_s`` (discovery of late endpoints settles)."""
+        if self.phase == "ready":
+            return True
+        if self.phase != "handshake" or self.missing():
+            self._ok_since = None
+            return False
+        now = time.monotonic()
+        if self._ok_since is None:
+            self._ok_since = now
+        return now - self._ok_since >= self.settle_s
 
     def start(self) -> None:
         """Begin granting time (call once :meth:`handshake_ok`; the launcher schedules faults first)."""

@@ -1,0 +1,139 @@
+"""Shared fixtures. ROS tests: a fresh ROS_DOMAIN_ID per test, discovery on this host only.
+
+``ros_env`` claims a free domain id in [100, 200) with an exclusive lock file (so concurrent test
+sessions never share a domain), points the process environment at it with
+``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``config/fastdds_localhost.xml``, and offers
+helpers to start the launcher or other processes in that environment; every process it started
+is stopped at the end of the test. ``ros_context`` is an initialised private rclpy context in
+the same domain for in-test nodes.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+TESTS = Path(__file__).resolve().parent
+LAUNCHER = REPO / "scripts" / "run_scenario.py"
+PYTHON = sys.executable
+DOMAINS = range(100, 200)
+_LOCK_DIR = Path(tempfile.gettempdir()) / "dfig_ros_domains"
+
+
+def _claim_domain() -> tuple[int, Any]:
+    _LOCK_DIR.mkdir(exist_ok=True)
+    n = len(DOMAINS)
+    start = (os.getpid() * 7 + _claim_domain.counter) % n
+    _claim_domain.counter += 1
+    for k in range(n):
+        d = DOMAINS[(start + k) % n]
+        f = open(_LOCK_DIR / f"{d}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        return d, f
+    raise RuntimeError(f"no free ROS domain id in {DOMAINS} (lock files in {_LOCK_DIR})")
+
+
+_claim_domain.counter = 0
+
+
+class RosEnv:
+    """Environment of one test's ROS domain (see module docstring)."""
+
+    def __init__(self, domain_id: int) -> None:
+        self.domain_id = domain_id
+        env = dict(os.environ)
+        env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   FASTRTPS_DEFAULT_PROFILES_FILE=str(REPO / "config" / "fastdds_localhost.xml"),
+                   PYTHONUNBUFFERED="1")
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (str(TESTS), env.get("PYTHONPATH", "")) if p)
+        self.env = env
+        self.procs: list[subprocess.Popen] = []
+
+    def popen(self, cmd: list[str], **kw: Any) -> subprocess.Popen:
+        kw.setdefault("stdout", subprocess.PIPE)
+        kw.setdefault("stderr", subprocess.PIPE)
+        kw.setdefault("text", True)
+        p = subprocess.Popen(cmd, env=self.env, cwd=str(REPO), **kw)
+        self.procs.append(p)
+        return p
+
+    def launcher(self, *args: str, **kw: Any) -> subprocess.Popen:
+        """Start ``scripts/run_scenario.py ARGS`` (in this domain; progress bar off)."""
+        return self.popen([PYTHON, str(LAUNCHER), *args, "--quiet"], **kw)
+
+    def run_launcher(self, *args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+        p = self.launcher(*args)
+        try:
+            out, err = p.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=20)
+            raise AssertionError(f"launcher {args} did not finish in {timeout} s:\n{out}\n{err}")
+        return subprocess.CompletedProcess(p.args, p.returncode, out, err)
+
+    def stop_all(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        for p in self.procs:
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+@pytest.fixture
+def ros_env(monkeypatch: pytest.MonkeyPatch):
+    domain, lock = _claim_domain()
+    env = RosEnv(domain)
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "PYTHONPATH"):
+        monkeypatch.setenv(key, env.env[key])
+    try:
+        yield env
+    finally:
+        env.stop_all()
+        lock.close()
+
+
+@pytest.fixture
+def ros_context(ros_env: RosEnv):
+    """An initialised private rclpy context in the test's domain (shut down afterwards)."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(context=ctx, domain_id=ros_env.domain_id, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        yield ctx
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
+def write_scenario(path: Path, scenario: dict, global_params: dict | None = None,
+                   roles: dict[str, dict] | None = None) -> Path:
+    """A scenario YAML in the ROS parameter-file layout (``scenario``, ``/**``, role sections)."""
+    import yaml
+
+    data: dict[str, Any] = {"scenario": {"ros__parameters": dict(scenario)}}
+    if global_params:
+        data["/**"] = {"ros__parameters": dict(global_params)}
+    for role, params in (roles or {}).items():
+        data[role] = {"ros__parameters": dict(params)}
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
