@@ -454,8 +454,8 @@ class PortProbe:
             codec = topics.PortCodec(port)
             store: deque = deque()
             node.samples[topic.strip("/")] = store
-            node.create_subscription(JointState, topic, lambda m, c=codec, s=store: s.append(c.unpack(m)),
-                                     topics.PORT_QOS)
+            node.create_subscription(JointState, topic, lambda m, c=codec, s=store: s.append(c.unpack_raw(m)),
+                                     topics.PORT_QOS, raw=True)
         return node
 
 

@@ -1515,7 +1515,10 @@ and the numbers next to them are measured on every run. Regenerate with
     scripts/run_validation.py --in-process    # same schedule in one process, faster (identical samples)
 
 `--quick` leaves out the full switching model and `--only PATTERN` selects cases. Both write to
-`out/validation/` rather than here. Regression tests on the key numbers: `tests/test_validation.py`.
+`out/validation/` rather than here. The ROS graph and the in-process runner produce bit-identical
+samples (`tests/test_validation.py` checks this for every model), so either path gives this report.
+Regression tests on the key numbers: `tests/test_validation.py`. 000 Table 2 (wall times) is in
+`docs/performance.md`, not here.
 """
 
 
@@ -1576,6 +1579,10 @@ def diff_table(name: str, c: Ctx) -> str:
     return "\n".join(out)
 
 
+def _anchor(name: str) -> str:
+    return name.replace("_", "-").replace(".", "")
+
+
 def _md(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
@@ -1595,15 +1602,18 @@ def write_report(path: Path, figdir: Path, cases: Mapping[str, tuple[Ctx, list[R
             continue
         for row in cases[case][1]:
             if row.key == key:
-                L.append(f"| [{case}](#{case.replace('_', '-').replace('.', '')}) | {_md(row.quantity)} | "
+                L.append(f"| [{case}](#{_anchor(case)}) | {_md(row.quantity)} | "
                          f"{_md(row.paper)} | {_md(row.ours)} | {_md(row.diff)} |")
+    L.append("\n## Contents\n")
+    L += [f"- [{name}](#{_anchor(name)}): {CASES.get(name, {}).get('title', name).split(' - ', 1)[-1]}"
+          for name in cases]
     L.append("\n## Why the numbers differ, in general\n")
     L += [f"- {n}" for n in GENERAL_NOTES]
     L.append("\n## Changes to the scenario suite made for this validation\n")
     L += [f"- {n}" for n in SUITE_NOTES]
     for name, (c, rows, err) in cases.items():
         spec = CASES.get(name, {})
-        L.append(f"\n<a id=\"{name.replace('_', '-').replace('.', '')}\"></a>\n\n## {name}: "
+        L.append(f"\n<a id=\"{_anchor(name)}\"></a>\n\n## {name}: "
                  f"{spec.get('title', name).split(' - ', 1)[-1]}\n")
         L.append(f"*{spec.get('source', '')}.* {spec.get('intro', '')}\n")
         runs_txt = ", ".join(f"{c.label(r)}" for r in c.all)
@@ -1697,7 +1707,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     for r in results:
         by_case.setdefault(r.job.case, []).append(r)
     cases = {}
-    for name, rs in by_case.items():
+    order = [n for n in CASES if n in by_case] + [n for n in by_case if n not in CASES]
+    for name in order:
+        rs = by_case[name]
         rows, err = analyse_case(name, rs)
         cases[name] = (Ctx(name, rs), rows, err)
         if err:

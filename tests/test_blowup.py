@@ -232,10 +232,6 @@ def test_nan_on_a_port_is_caught_at_publication_naming_producer_port_field_and_t
 SWALLOWED = {
     ("pitch", "beta", "simplified_1"): "aerodynamics.py _cp_generic/_cp_slootweg: 'b = beta if beta > 0.0 else 0.0' "
                                        "turns a NaN pitch into 0 deg, so the drivetrain runs on with finite torque",
-    ("rsc_cmd", "P_ref", "simplified_2"): "current_source.py CurrentSourcePlant.step: max(-lim, min(lim, NaN)) "
-                                          "clips a NaN P_ref to +lim: full active current, state stays finite",
-    ("rsc_cmd", "Q_ref", "simplified_2"): "current_source.py CurrentSourcePlant.step: a NaN Q_ref is clipped to "
-                                          "+cs_i_max in i_q_cmd (same min/max) and x_Q becomes NaN unnoticed",
 }
 
 

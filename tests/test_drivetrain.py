@@ -69,17 +69,78 @@ def test_two_mass_mode_frequency_matches_formula(k_s):
     assert f_meas == pytest.approx(dt.torsional_frequency_hz(), rel=0.05)
 
 
-def test_two_mass_mode_frequency_is_right_with_substeps_on_a_coarse_period():
+def test_two_mass_mode_is_undamped_and_on_frequency_on_a_coarse_period():
     coarse = Rates(200_000, 20_000_000, 20_000_000)      # 20 ms mech period
     dt = Drivetrain({"H_t": 4.54, "H_g": 0.5, "K_s": 3.0, "D_s": 0.0, "friction": 0.0,
                      "torque_mode": "constant_torque", "T_m": 0.5}, coarse)
-    assert dt.n_sub > 1
+    # 0.57 rad of the 4.55 Hz mode per period: one explicit RK4 step would be off by ~1e-3 per period
+    assert 2 * math.pi * dt.torsional_frequency_hz() * 0.02 > 0.5
     at_equilibrium(dt, 10.0, 1.0)
     rows = run(dt, {"wind": W(10.0), "pitch": PITCH(0.0, 0.0), "torque": TORQUE(0.6, 0.6)}, 3.0)
     twist = np.array([r[1].twist for r in rows])
-    # undamped: energy is conserved, so the twist swing neither grows nor decays (RK4 is accurate)
+    # undamped: energy is conserved, so the twist swing neither grows nor decays (the shaft is
+    # integrated exactly; 2 % is the sampling of the peak at 11 samples per cycle)
     first, last = np.ptp(twist[:40]), np.ptp(twist[-40:])
     assert last == pytest.approx(first, rel=0.02)
+    t = np.array([r[0] for r in rows])
+    slip = np.array([r[1].w_t - r[1].w_g for r in rows])
+    idx = np.nonzero((slip[:-1] < 0) & (slip[1:] >= 0))[0]
+    tz = t[idx] - slip[idx] * (t[idx + 1] - t[idx]) / (slip[idx + 1] - slip[idx])
+    assert (len(tz) - 1) / (tz[-1] - tz[0]) == pytest.approx(dt.torsional_frequency_hz(), rel=0.02)
+
+
+def rk4_reference(dt: Drivetrain, x: tuple, v: float, beta: float, t_e: float, period: float, n: int) -> tuple:
+    """Classical RK4 of the drivetrain's own derivative (drive torque re-evaluated at every stage)."""
+    h, (w_t, w_g, th), f = period / n, x, dt._deriv
+    for _ in range(n):
+        k1 = f(w_t, w_g, th, v, beta, t_e)
+        k2 = f(w_t + 0.5 * h * k1[0], w_g + 0.5 * h * k1[1], th + 0.5 * h * k1[2], v, beta, t_e)
+        k3 = f(w_t + 0.5 * h * k2[0], w_g + 0.5 * h * k2[1], th + 0.5 * h * k2[2], v, beta, t_e)
+        k4 = f(w_t + h * k3[0], w_g + h * k3[1], th + h * k3[2], v, beta, t_e)
+        w_t += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        w_g += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        th += h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
+    return (w_g if not dt.two_mass else w_t), w_g, th
+
+
+def max_error_vs_rk4(shaft: str, mode: str, period_ns: int, seconds: float = 3.0) -> tuple[float, float]:
+    """Start at the 6 m/s MPT equilibrium, step the wind to 10 m/s and the pitch to 2 deg with T_e held;
+    return (max |speed error| against RK4 at 0.1 ms, speed excursion)."""
+    dt = Drivetrain({"shaft": shaft, "torque_mode": mode}, Rates(200_000, period_ns, period_ns))
+    w0 = dt.rotor.optimal_speed_pu(6.0)
+    inputs = at_equilibrium(dt, 6.0, w0)
+    inputs.update(wind=W(10.0), pitch=PITCH(2.0, 2.0))
+    if mode == "constant_power":          # no wind dependence: unload the generator by 30 % instead
+        inputs["torque"] = TORQUE(0.7 * inputs["torque"].T_e, 0.0)
+    x, h = (dt.w_t, dt.w_g, dt.th), period_ns * 1e-9
+    err = excursion = 0.0
+    for k in range(int(round(seconds / h))):
+        dt.step(k * period_ns, inputs)
+        x = rk4_reference(dt, x, inputs["wind"].v_wind, inputs["pitch"].beta, inputs["torque"].T_e, h,
+                          max(1, round(h / 1e-4)))
+        err = max(err, abs(dt.w_t - x[0]), abs(dt.w_g - x[1]), abs(dt.th - x[2]) / W_B)
+        excursion = max(excursion, abs(x[1] - w0))
+    return err, excursion
+
+
+@pytest.mark.parametrize("shaft", ["two_mass", "one_mass"])
+@pytest.mark.parametrize("mode", ["aero", "constant_power"])
+def test_exact_shaft_with_trapezoidal_drive_torque_matches_fine_rk4(shaft, mode):
+    # simplified_2's 5 ms mech period: the rotor accelerates by ~0.05 pu in 3 s. The only
+    # approximation is the drive torque's speed dependence taken as a ramp over the period
+    # (|dT/dw| / 2 H_t ~ 0.1 1/s): ~1e-9 pu. 1e-6 pu (0.002 rpm) is 2e-5 of the excursion, while
+    # a wrong sign, factor or frame in any shaft term moves the speed by ~1e-2 pu.
+    err, excursion = max_error_vs_rk4(shaft, mode, 5_000_000)
+    assert excursion > 0.02
+    assert err < 1e-6
+
+
+def test_drive_torque_ramp_is_second_order_in_the_period():
+    # trapezoidal in the drive torque: error ~ h^2 (25x from 1 ms to 5 ms); torque held over the
+    # period (first order) would give ~5x
+    e5, _ = max_error_vs_rk4("two_mass", "aero", 5_000_000, 1.0)
+    e1, _ = max_error_vs_rk4("two_mass", "aero", 1_000_000, 1.0)
+    assert 12.0 < e5 / e1 < 50.0
 
 
 def test_torque_step_decelerates_the_generator_before_the_turbine():

@@ -34,11 +34,11 @@ from hypothesis import HealthCheck, given, note, reject, settings
 from hypothesis import strategies as st
 
 from dfig_msgs_py.ports import PORTS
-from dfig_plant.assembly import build_all, declarations, roles_for
+from dfig_plant.assembly import build_all, declarations
 from dfig_plant.core import Param, ParameterError, ScenarioError, SimulationDiverged, validate
 from dfig_plant.faults import FIELDS, KINDS, FaultRequest, GridFaultInjector, parse_fault
-from dfig_plant.runner import Runner
-from dfig_plant.scenario import GLOBAL, MODELS, ROLES, load_scenario, parse_override
+from dfig_plant.runner import run
+from dfig_plant.scenario import MODELS, ROLES, load_scenario, parse_override
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = ROOT / "config" / "scenarios" / "default.yaml"
@@ -87,6 +87,8 @@ def assert_documented_or_known(exc: BaseException) -> None:
         note(f"known bug ({bug}): {type(exc).__name__}: {exc}")
         reject()
     assert_documented(exc)
+    # the runner's finite check names a NaN/inf *published* by a component that did not detect it itself
+    assert not (isinstance(exc, SimulationDiverged) and " output " in exc.state), f"non-finite output: {exc}"
 
 
 # --- strategies derived from the declarations ----------------------------------------------------
@@ -155,7 +157,7 @@ def base_scenario(model: str):
     return load_scenario(BASE, model=model)
 
 
-def scenario_with(model: str, role: str, values: dict, global_model: bool = True):
+def scenario_with(model: str, role: str, values: dict):
     """The default scenario for ``model`` with ``values`` set in ``role``'s section (no text round trip)."""
     sc = base_scenario(model)
     params = {r: dict(v) for r, v in sc.params.items()}
@@ -171,17 +173,9 @@ def ticks_for(sc, role: str, periods: int) -> int:
 
 
 def build_and_step(sc, role: str, periods: int = 4) -> dict:
-    """Build the turbine of ``sc``, step it; return the trajectory (every sample checked finite)."""
+    """Build the turbine of ``sc`` and step it; every published sample is checked finite by the runner."""
     comps = build_all(sc)
-    runner = Runner(comps, sc.rates)
-    for _ in range(ticks_for(sc, role, periods)):
-        runner.tick()
-    runner.publish_only()
-    traj = runner.trajectory()
-    for port, s in traj.items():
-        bad = ~np.isfinite(s.values)
-        assert not bad.any(), (f"non-finite {port}.{s.fields[np.argwhere(bad)[0][1]]} at "
-                               f"t = {s.t[np.argwhere(bad)[0][0]]:.6f} s")
+    traj = run(comps, sc.rates, ticks_for(sc, role, periods) * sc.rates.control_ns * 1e-9)
     for c in comps.values():
         d = c.diagnostics() if hasattr(c, "diagnostics") else {}
         assert all(isinstance(k, str) and isinstance(v, str) for k, v in d.items())
@@ -298,12 +292,11 @@ ALL_DECLS = sorted({(role, p.name): p for role in ROLES for p in declarations(ro
 #: KNOWN_BUG (see test_huge_integer_for_a_float_parameter_is_a_parameter_error): ints beyond the float range
 _SAFE_INTS = st.integers(-(10 ** 300), 10 ** 300)
 
-garbage = st.recursive(
-    st.one_of(st.none(), st.booleans(), _SAFE_INTS, st.floats(), st.text(max_size=12), st.binary(max_size=4),
-              st.sampled_from(["1e-3", "nan", "inf", "true", "[1, 2]", "", " ", "off"])),
-    lambda inner: st.one_of(st.lists(inner, max_size=4), st.tuples(inner, inner),
-                            st.dictionaries(st.text(max_size=4), inner, max_size=3)),
-    max_leaves=6)
+_scalar_garbage = st.one_of(st.none(), st.booleans(), _SAFE_INTS, st.floats(), st.text(max_size=12),
+                           st.binary(max_size=4), st.sampled_from(["1e-3", "nan", "inf", "true", "[1, 2]", "", " "]))
+garbage = st.one_of(_scalar_garbage, st.lists(_scalar_garbage, max_size=4), st.tuples(_scalar_garbage, _scalar_garbage),
+                    st.dictionaries(st.text(max_size=4), _scalar_garbage, max_size=3),
+                    st.lists(st.lists(_scalar_garbage, max_size=2), max_size=2))
 
 
 def in_declared_range(p: Param, v) -> bool:
@@ -445,18 +438,14 @@ def test_fault_spec_of_another_type_is_a_scenario_error(spec):
         parse_fault(spec)
 
 
-# --- known bugs (exact failing inputs) -------------------------------------------------------------
+# --- regressions: exact inputs that once failed (found by the fuzzing above, now fixed) -------------------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="core/params.py Param._number: float(10**400) raises OverflowError, not "
-                                       "ParameterError (a YAML integer literal with 400 digits crashes the loader)")
 def test_huge_integer_for_a_float_parameter_is_a_parameter_error():
     p = decl("wind_source")["v_mean"]
     with pytest.raises(ParameterError, match="v_mean"):
         p.check(10 ** 400, "wind_source")
 
 
-@pytest.mark.xfail(strict=True, reason="faults.py FaultRequest.resolve: to_ns(1e300) overflows (round(inf)) and "
-                                       "raises OverflowError instead of ScenarioError; no upper bound on at/in/duration")
 @pytest.mark.parametrize("spec", ["balanced_dip at=1e300 residual=0.2 duration=0.1",
                                   "balanced_dip at=1 residual=0.2 duration=1e300",
                                   "phase_jump in=1e300 angle_deg=10"])
@@ -465,36 +454,24 @@ def test_fault_times_beyond_the_ns_range_are_a_scenario_error(spec):
         _injector().schedule(spec)
 
 
-@pytest.mark.xfail(strict=True, reason="faults.py _check_request: difflib.get_close_matches(5, ...) on a non-string "
-                                       "mapping key raises TypeError instead of ScenarioError")
 def test_fault_mapping_with_a_non_string_key_is_a_scenario_error():
     with pytest.raises(ScenarioError):
         parse_fault({"type": "balanced_dip", 5: 1.0})
 
 
-@pytest.mark.xfail(strict=True, reason="scenario.py parse_override / read_param_file: YAML 1.1 reads the choice "
-                                       "'off' of rsc_controller.lvrt as False, which validate refuses ('not a string')")
 def test_lvrt_off_survives_the_override_text_round_trip():
     _, _, value = parse_override("rsc_controller.lvrt=off")
     assert decl("rsc_controller")["lvrt"].check(value, "rsc_controller") == "off"
 
 
-@pytest.mark.xfail(strict=True, reason="current_source.py: with the source at 0 (balanced_dip residual=0) _solve_pcc "
-                                       "sets v = V * v_th / w = 0 and _torque_estimate divides by v: ZeroDivisionError")
 def test_bolted_fault_in_simplified_2_runs_through():
     sc = dataclasses.replace(load_scenario(BASE, model="simplified_2", duration=0.3),
                              faults=("balanced_dip at=0.1 residual=0 duration=0.1",))
-    from dfig_plant.runner import run
     run(build_all(sc), sc.rates, sc.duration_s)
 
 
-@pytest.mark.xfail(strict=True, reason="current_source.py _torque_estimate: the loss currents ~ P/|v| are not "
-                                       "limited by cs_i_max and the warm-started fixed point P_s <- P + p_r + "
-                                       "R_g ((P - P_s)/V)^2 diverges once |v| < ~0.1 pu: T_e 0.5 -> 18 -> 5700 pu "
-                                       "in 15 ms, then drivetrain.w_g diverges (residual 0.1 at 6 m/s)")
 @pytest.mark.parametrize("residual", [0.1, 0.05, 0.01])
 def test_deep_dip_in_simplified_2_keeps_the_torque_bounded(residual):
-    from dfig_plant.runner import run
     sc = dataclasses.replace(load_scenario(BASE, model="simplified_2", duration=0.3),
                              faults=(f"balanced_dip at=0.1 residual={residual} duration=0.1",))
     traj = run(build_all(sc), sc.rates, sc.duration_s)
@@ -502,18 +479,12 @@ def test_deep_dip_in_simplified_2_keeps_the_torque_bounded(residual):
     assert np.abs(traj["meas"]["T_e"]).max() < 3.0
 
 
-@pytest.mark.xfail(strict=True, reason="machine.py operating_point raises ArithmeticError ('steady state did not "
-                                       "converge') through initial.operating_point / build_all instead of "
-                                       "ScenarioError ('no steady operating point')")
 def test_unsolvable_steady_state_is_a_scenario_error():
     sc = scenario_with("full", "electrical_plant", {"Lm": 0.1})  # Lm in its declared range [0.1, 20]
     with pytest.raises((ScenarioError, ParameterError)):
         build_all(sc)
 
 
-@pytest.mark.xfail(strict=True, reason="no cross-check P_rated <= S_rated (core/perunit.py RATINGS): P_rated = 9.2 MW "
-                                       "with S_rated = 1.67 MVA is accepted and the MPT end point P_max = 5.5 pu "
-                                       "makes the steady-state Newton raise ArithmeticError")
 def test_rated_power_above_rated_apparent_power_is_refused():
     sc = base_scenario("full")
     params = {r: {**v, "P_rated": 9.2e6} for r, v in sc.params.items()}

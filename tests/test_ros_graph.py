@@ -297,3 +297,33 @@ def test_node_death_ends_the_run_naming_the_node(ros_env, ros_context, tmp_path)
     finally:
         ex.shutdown()
         node.destroy_node()
+
+
+def test_raw_codec_is_the_standard_cdr_encoding():
+    """pack_raw gives the CDR encoding of the port's JointState (same length and bytes as rclpy's
+    serializer except the alignment padding, which we zero and Fast CDR leaves undefined), and
+    unpack_raw reads both ours and any other valid encoding (full-deserialisation path)."""
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from dfig_msgs_py import topics
+    from dfig_msgs_py.ports import PORTS
+
+    for port in PORTS:
+        codec = topics.PortCodec(port)
+        n = len(PORTS[port].fields)
+        values = [(-1.5) ** k * 1e-3 * (k + 7) for k in range(n)]
+        t_ns = 12 * 1_000_000_000 + 345_678
+        raw = codec.pack_raw(t_ns, values)
+        std = serialize_message(topics.pack_port(port, t_ns, values))
+        assert len(std) >= len(raw) and deserialize_message(std, JointState) == deserialize_message(raw, JointState)
+        back = deserialize_message(raw, JointState)
+        assert list(back.name) == list(PORTS[port].field_names) and list(back.position) == values
+        assert topics.stamp_to_ns(back.header.stamp) == t_ns
+        assert codec.unpack_raw(std) == (t_ns, PORTS[port].type(*values))
+        other = topics.pack_port(port, t_ns, values)
+        other.header.frame_id = "somewhere"                    # valid, but not our constant prefix
+        assert topics.PortCodec(port).unpack_raw(serialize_message(other)) == (t_ns, PORTS[port].type(*values))
+        other.name = list(reversed(other.name)) if n > 1 else ["x"]
+        with pytest.raises(topics.LayoutError, match="field names"):
+            topics.PortCodec(port).unpack_raw(serialize_message(other))

@@ -4,9 +4,10 @@ through the ROS graph.
 Regression tests rerun short variants of the paper cases in-process with the report's own analysis
 code (scripts/run_validation.py). The committed values are the report's, and each tolerance is what a
 real change would exceed: 000 Table 1 agreement within the issue-2 bounds, 001 peak speeds within
-0.005 pu, the shaft-mode frequency within 2 % (002 eq. 3), MPT points within 5 rpm. The graph tests
-start scripts/run_scenario.py for each model with a short --duration and check that its bag holds
-the same samples as the in-process run.
+0.005 pu and the shaft damping, the shaft-mode frequency within 2 % (002 eq. 3), MPT points within
+5 rpm, the crowbar / restart / machine-order behaviour of 002 Figs. 8, 13, 14. The graph test starts
+scripts/run_scenario.py for each model with a short --duration and checks that its bag holds the same
+samples as the in-process run.
 """
 
 from __future__ import annotations
@@ -60,6 +61,9 @@ def test_table1_models_agree_within_issue_2_bounds_and_keep_the_reported_point(w
             assert abs(vals[a][0] - vals[b][0]) <= 0.0014, vals
             assert abs(vals[a][1] - vals[b][1]) <= 0.007 * i_rated, vals
             assert abs(vals[a][2] - vals[b][2]) <= 0.008 * 1.5, vals
+    # the report: sim I and sim II agree to < 1e-6 (one steady-state solution); 1e-4 catches a real change
+    assert abs(vals["simplified_1"][0] - vals["simplified_2"][0]) < 1e-4
+    assert abs(vals["simplified_1"][2] - vals["simplified_2"][2]) < 1e-4
     w, p = STEADY[wind]
     assert vals["simplified_1"][0] == pytest.approx(w, abs=1e-3)
     assert vals["simplified_1"][2] == pytest.approx(p, rel=0.005)
@@ -120,6 +124,44 @@ def test_mpt_points_hold_the_reported_speed(variant):
     rpm = V.mean(*V.Ctx("x", [r]).sig(r, "speed_rpm"), 0.2, None)
     assert rpm == pytest.approx(MPT_RPM[variant], abs=5.0)
     assert rpm == pytest.approx(MPT_PAPER_RPM[variant], rel=0.025)
+
+
+# --- 002: crowbar, restart, machine order -----------------------------------------------------------
+
+def test_crowbar_of_20_rr_restarts_once_after_clearance_and_a_shorted_rotor_never_restarts():
+    """002 Fig. 14: with 20 Rr the RSC restarts 200 ms after the clearance (1.05 s) and the voltage recovers;
+    with a shorted rotor the PCC voltage stays below the 0.9 pu restart level and the RSC stays blocked."""
+    r20 = case("002_crowbar_resistance", "R_20Rr", duration=1.3)
+    r0 = case("002_crowbar_resistance", "R_0", duration=1.3)
+    iv20, iv0 = V.Ctx("x", [r20]).intervals(r20, "rsc_blocked"), V.Ctx("x", [r0]).intervals(r0, "rsc_blocked")
+    assert len(iv20) == 1 and iv20[0][1] == pytest.approx(1.051, abs=0.005)
+    assert len(iv0) == 1 and iv0[0][1] is None
+    tv, v = V.Ctx("x", [r0]).avg(r0, "v_grid")
+    assert V.mean(tv, v, 1.0, 1.25) < 0.9 < V.mean(*V.Ctx("x", [r20]).avg(r20, "v_grid"), 1.15, 1.25)
+
+
+def test_crowbar_loaded_machine_at_minimum_speed_absorbs_about_1_mw_as_002_reports():
+    """002 Fig. 13: at 0.68 pu (32 % slip), between the clearance (1.0 s) and the restart (1.5 s) the DFIG is an
+    induction motor absorbing ~1 MW (report: -1.04 MW)."""
+    r = case("002_speed_extremes", "w_min", duration=1.45)
+    p = V.mean(*V.Ctx("x", [r]).avg(r, "P"), 1.05, 1.45)
+    assert p == pytest.approx(-1.04, abs=0.1)
+
+
+def test_fifth_order_machine_shows_the_50_hz_stator_flux_swing_and_a_positive_first_torque_swing():
+    """002 Fig. 8: stator flux transients (50 Hz in the synchronous frame) in P with the fifth-order model only;
+    its first torque swing is positive (braking), the third order's is not (report: +0.21 / -0.42 pu)."""
+    got = {}
+    for variant in ("fifth_order", "third_order"):
+        r = case("002_machine_order", variant, duration=1.36)
+        c = V.Ctx("x", [r])
+        tP, P = c.sig(r, "P_pu")
+        tT, T = c.sig(r, "T_e")
+        got[variant] = (V.band_amplitude(tP, P, 40.0, 60.0, 1.02, 1.35)[1],
+                        V.mean(tT, T, 1.0, 1.01) - V.mean(tT, T, 0.9, 1.0))
+    assert got["fifth_order"][0] > 10 * got["third_order"][0]
+    assert got["fifth_order"][1] == pytest.approx(0.213, abs=0.05)
+    assert got["third_order"][1] < 0
 
 
 # --- the script ----------------------------------------------------------------------------------

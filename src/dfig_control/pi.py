@@ -18,14 +18,35 @@ import math
 class PI:
     """PI with saturation ``[lo, hi]`` and integrator clamping (anti-windup)."""
 
-    __slots__ = ("kp", "ki", "Ts", "lo", "hi", "x", "saturated")
+    __slots__ = ("kp", "_ki", "_Ts", "_kiTs", "lo", "hi", "x", "saturated")
 
     def __init__(self, kp: float, ki: float, Ts: float, lo: float = -math.inf, hi: float = math.inf) -> None:
         if lo > hi:
             raise ValueError(f"PI limits: lo = {lo} > hi = {hi}")
-        self.kp, self.ki, self.Ts, self.lo, self.hi = float(kp), float(ki), float(Ts), float(lo), float(hi)
+        self.kp, self.lo, self.hi = float(kp), float(lo), float(hi)
+        self._ki, self._Ts = float(ki), float(Ts)
+        self._kiTs = self._ki * self._Ts
         self.x = 0.0
         self.saturated = False
+
+    # ki and Ts enter only as their product (evaluated as ki * Ts * e before): kept in step
+    @property
+    def ki(self) -> float:
+        return self._ki
+
+    @ki.setter
+    def ki(self, value: float) -> None:
+        self._ki = float(value)
+        self._kiTs = self._ki * self._Ts
+
+    @property
+    def Ts(self) -> float:
+        return self._Ts
+
+    @Ts.setter
+    def Ts(self, value: float) -> None:
+        self._Ts = float(value)
+        self._kiTs = self._ki * self._Ts
 
     def reset(self, u: float = 0.0) -> None:
         """Integrator state such that the output is ``u`` for zero error (clipped to the limits)."""
@@ -34,14 +55,23 @@ class PI:
 
     def update(self, e: float, lo: float | None = None, hi: float | None = None) -> float:
         """One sample: return the saturated output for error ``e``; optional dynamic limits."""
-        lo = self.lo if lo is None else lo
-        hi = self.hi if hi is None else hi
-        v = self.kp * e + self.x
+        if lo is None:
+            lo = self.lo
+        if hi is None:
+            hi = self.hi
+        pe = self.kp * e
+        x = self.x
+        v = pe + x
         u = hi if v > hi else lo if v < lo else v
         self.saturated = u != v
         # integrate, then clamp the integrator so that kp*e + x stays inside the limits
-        x = self.x + self.ki * self.Ts * e
-        self.x = min(max(x, lo - self.kp * e), hi - self.kp * e)
+        # (min(max(x, a), b) written out: same result, NaN included, without two builtin calls)
+        x = x + self._kiTs * e
+        a = lo - pe
+        if a > x:
+            x = a
+        b = hi - pe
+        self.x = b if b < x else x
         return u
 
 

@@ -90,6 +90,7 @@ class PitchController:
         self.d_max = p.rate_max * self.Ts
         self.beta = p.beta_min
         self.beta_ref = p.beta_min
+        self._w_ref = p.w_ref
         self._pitch_type = PORTS["pitch"].type
 
     def _clip(self, b: float) -> float:
@@ -133,21 +134,24 @@ class PitchController:
 
     def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
         """New beta_ref from the sampled speed and power; servo advanced one period towards it."""
-        if not self.params.enabled:
+        if not self.enabled:
             return
-        p = self.params
-        e_w, e_P = self.errors(inputs["mech"], inputs["torque"])
+        b_min, b_max = self.beta_min, self.beta_max
+        e_w = inputs["mech"].w_g - self._w_ref                       # = errors(), inlined
+        e_P = (inputs["torque"].P - self.P_rated_pu) / self.P_rated_pu
         comp, speed = self.comp_pi, self.speed_pi
         # upper limit and its clamping through PI; the lower limit applied to output and integrator
-        u_c = max(comp.update(e_P, lo=-math.inf, hi=comp.hi), comp.lo)
+        u_c = max(comp.update(e_P, -math.inf, comp.hi), comp.lo)
         comp.x = min(max(comp.x, comp.lo), comp.hi)
-        lo, hi = p.beta_min - u_c, p.beta_max - u_c
-        u_w = max(speed.update(e_w, lo=-math.inf, hi=hi), lo)
+        lo, hi = b_min - u_c, b_max - u_c
+        u_w = max(speed.update(e_w, -math.inf, hi), lo)
         speed.x = min(max(speed.x, lo), hi)
-        self.beta_ref = self._clip(u_w + u_c)
-        d = (self.beta_ref - self.beta) * self.a_servo
+        b = u_w + u_c
+        self.beta_ref = b = b_min if b < b_min else b_max if b > b_max else b      # = _clip()
+        d = (b - self.beta) * self.a_servo
         d = self.d_max if d > self.d_max else -self.d_max if d < -self.d_max else d
-        self.beta = self._clip(self.beta + d)
+        b = self.beta + d
+        self.beta = b_min if b < b_min else b_max if b > b_max else b
 
     def diagnostics(self) -> dict[str, str]:
         return {

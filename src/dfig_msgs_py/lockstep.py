@@ -183,7 +183,8 @@ class LockstepNode(Node):
             buf: deque = deque()
             self._ins.append((port, pp, buf))
             self._subs.append(self.create_subscription(
-                JointState, topics.port_topic(self.ns, port), self._input_callback(port, pp, buf), topics.PORT_QOS))
+                JointState, topics.port_topic(self.ns, port), self._input_callback(port, pp, buf), topics.PORT_QOS,
+                raw=True))
         self.t_ns = 0
         self.horizon_ns = 0
         self.started = False
@@ -208,12 +209,12 @@ class LockstepNode(Node):
         codec = topics.PortCodec(port)
         last = [-1]
 
-        def callback(msg: JointState) -> None:
+        def callback(data: bytes) -> None:
             if self.failure is not None:
                 return
             try:
-                t, sample = codec.unpack(msg)
-            except topics.LayoutError as exc:
+                t, sample = codec.unpack_raw(data)
+            except Exception as exc:  # noqa: BLE001 - layout or encoding: a protocol error either way
                 self._fail(f"{self.fqn}: bad message on {topics.port_topic(self.ns, port)}: {exc}")
             if t % pp:
                 self._fail(f"{self.fqn}: sample on {topics.port_topic(self.ns, port)} stamped {t} ns is not on the "
@@ -306,7 +307,7 @@ class LockstepNode(Node):
             if t % pp == 0:
                 sample = comp.output(port, t)
                 latest[port] = sample
-                pub.publish(codec.pack(t, sample))
+                pub.publish(codec.pack_raw(t, sample))
 
     def on_step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
         """Hook called just before ``component.step(t_ns, inputs)`` (outputs at ``t_ns`` are in

@@ -22,6 +22,7 @@ spells a topic name. ``docs/interfaces.md`` is generated from it (``scripts/gen_
 from __future__ import annotations
 
 import array
+import struct
 from typing import Any, Callable, Iterable, Mapping, NamedTuple
 
 from builtin_interfaces.msg import Time
@@ -183,15 +184,57 @@ class LayoutError(ValueError):
     """A received message does not have the port's field layout."""
 
 
-class PortCodec:
-    """Packs and unpacks one port's samples, reusing one message object for publishing.
+_CDR_LE = b"\x00\x01\x00\x00"      # encapsulation header: plain CDR, little endian
+_STAMP = struct.Struct("<iI")
 
-    ``pack(t_ns, sample)`` returns the (shared) JointState to publish right away;
-    ``unpack(msg)`` returns ``(t_ns, sample)`` with ``sample`` the port's NamedTuple, checking
-    the field count on every message and the field names on the first.
+
+def _cdr_prefix(names: list[str]) -> tuple[bytes, int]:
+    """Constant CDR bytes of a JointState between ``header.stamp`` and the ``position`` values
+    (empty ``frame_id``, the ``name`` list, the ``position`` count) and the values' offset.
+    Alignment follows CDR (relative to the start of the data, after the 4-byte header)."""
+    out = bytearray()
+    off = 8                                    # stamp: int32 sec, uint32 nanosec
+
+    def align(n: int) -> None:
+        nonlocal off
+        pad = (-off) % n
+        out.extend(b"\0" * pad)
+        off += pad
+
+    def u32(v: int) -> None:
+        nonlocal off
+        align(4)
+        out.extend(struct.pack("<I", v))
+        off += 4
+
+    def string(text: str) -> None:
+        nonlocal off
+        b = text.encode() + b"\0"
+        u32(len(b))
+        out.extend(b)
+        off += len(b)
+
+    string("")                                 # header.frame_id
+    u32(len(names))
+    for n in names:
+        string(n)
+    u32(len(names))                            # position count
+    align(8)
+    return bytes(out), 4 + off
+
+
+class PortCodec:
+    """Packs and unpacks one port's samples.
+
+    ``pack(t_ns, sample)`` returns a (shared, reused) JointState; ``pack_raw`` the same message
+    already serialised (CDR bytes, what :meth:`rclpy.publisher.Publisher.publish` sends for a
+    ``bytes`` argument: about half the cost per message). ``unpack(msg)`` / ``unpack_raw(data)``
+    return ``(t_ns, sample)`` with ``sample`` the port's NamedTuple; the layout (field count, and
+    names) is checked on every message: ``unpack_raw`` compares the constant CDR prefix, and falls
+    back to full deserialisation (then the field names are compared) for any other encoding.
     """
 
-    __slots__ = ("port", "_msg", "_type", "_n", "_names", "_names_checked")
+    __slots__ = ("port", "_msg", "_type", "_n", "_names", "_names_checked", "_prefix", "_pos", "_end", "_tail")
 
     def __init__(self, port: str) -> None:
         if port not in PORTS:
@@ -203,6 +246,9 @@ class PortCodec:
         self._msg = JointState()
         self._msg.name = list(self._names)
         self._names_checked = False
+        self._prefix, self._pos = _cdr_prefix(self._names)
+        self._end = self._pos + 8 * self._n
+        self._tail = b"\0" * 8                 # empty velocity and effort
 
     def pack(self, t_ns: int, sample: Iterable[float]) -> JointState:
         m = self._msg
@@ -212,6 +258,16 @@ class PortCodec:
             raise LayoutError(f"port {self.port.name!r}: {len(m.position)} values given, expected {self._n} "
                               f"({', '.join(self._names)})")
         return m
+
+    def pack_raw(self, t_ns: int, sample: Iterable[float]) -> bytes:
+        values = array.array("d", sample)
+        if len(values) != self._n:
+            raise LayoutError(f"port {self.port.name!r}: {len(values)} values given, expected {self._n} "
+                              f"({', '.join(self._names)})")
+        if t_ns < 0:
+            raise ValueError(f"sim time {t_ns} ns: must be >= 0")
+        return b"".join((_CDR_LE, _STAMP.pack(*divmod(t_ns, 1_000_000_000)), self._prefix, values.tobytes(),
+                         self._tail))
 
     def unpack(self, msg: JointState) -> tuple[int, tuple]:
         pos = msg.position
@@ -223,6 +279,18 @@ class PortCodec:
                 raise LayoutError(f"port {self.port.name!r}: field names {list(msg.name)} != {self._names}")
             self._names_checked = True
         return stamp_to_ns(msg.header.stamp), self._type(*pos)
+
+    def unpack_raw(self, data: bytes) -> tuple[int, tuple]:
+        pos = self._pos
+        if data[:4] == _CDR_LE and data[12:pos] == self._prefix and len(data) >= self._end:
+            sec, nsec = _STAMP.unpack_from(data, 4)
+            return sec * 1_000_000_000 + nsec, self._type(*array.array("d", data[pos:self._end]))
+        from rclpy.serialization import deserialize_message
+
+        msg = deserialize_message(data, JointState)
+        if list(msg.name) != self._names:
+            raise LayoutError(f"port {self.port.name!r}: field names {list(msg.name)} != {self._names}")
+        return self.unpack(msg)
 
 
 def pack_port(port: str, t_ns: int, sample: Iterable[float]) -> JointState:
@@ -264,7 +332,7 @@ def create_port_publisher(node, ns: str, port: str) -> Callable[[int, Iterable[f
     codec = PortCodec(port)
 
     def publish(t_ns: int, sample: Iterable[float]) -> None:
-        pub.publish(codec.pack(t_ns, sample))
+        pub.publish(codec.pack_raw(t_ns, sample))
 
     publish.publisher = pub  # type: ignore[attr-defined]
     return publish
@@ -273,8 +341,8 @@ def create_port_publisher(node, ns: str, port: str) -> Callable[[int, Iterable[f
 def create_port_subscription(node, ns: str, port: str, callback: Callable[[int, tuple], None]):
     """Subscribe to ``/<ns>/<port>``; ``callback(t_ns, sample)`` gets the unpacked NamedTuple."""
     codec = PortCodec(port)
-    return node.create_subscription(JointState, port_topic(ns, port), lambda m: callback(*codec.unpack(m)),
-                                    PORT_QOS)
+    return node.create_subscription(JointState, port_topic(ns, port), lambda m: callback(*codec.unpack_raw(m)),
+                                    PORT_QOS, raw=True)
 
 
 # --- co-simulation protocol: status -----------------------------------------------------------

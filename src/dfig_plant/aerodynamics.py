@@ -158,7 +158,7 @@ class AeroRotor:
             self._cp = _cp_slootweg
         else:
             c = _CP_COEFFS[self.model]
-            self._cp = lambda lam, beta: _cp_generic(lam, beta, c)
+            self._cp = lambda lam, beta, c=c: _cp_generic(lam, beta, c)
         R, G = p.rotor_radius, p.gear_ratio
         area = math.pi * R * R
         # lambda = k_tsr w_t / v: rotor tip speed [m/s] at 1 pu generator-side speed
@@ -167,6 +167,9 @@ class AeroRotor:
         self.k_p = 0.5 * p.rho * area / self.bases.S
         self.k_t = p.gear_efficiency * 0.5 * p.rho * area * R / G / self.bases.T
         self._optimum: tuple[float, float] | None = None
+        #: fast scalar closures for the drivetrain's hot loop (same values, bit for bit, as
+        #: :meth:`torque_pu` and (:meth:`torque_pu`, :meth:`cp`, :meth:`tip_speed_ratio`, :meth:`power_pu`))
+        self.torque_fn, self.sample_fn = _fast_functions(self)
 
     # --- Cp ------------------------------------------------------------------------------------
     def cp(self, tsr: float, beta: float) -> float:
@@ -220,6 +223,52 @@ class AeroRotor:
     def wind_for_speed(self, w_pu: float) -> float:
         """Wind speed [m/s] whose maximum-power-tracking speed is ``w_pu``."""
         return self.k_tsr * w_pu / self.optimum()[1]
+
+
+def _fast_functions(rotor: AeroRotor):
+    """``torque(v, w_t, beta)`` and ``sample(v, w_t, beta) -> (T, Cp, lambda, P)`` with the
+    constants bound as closure cells and, for the generic fits, the Cp formula inlined.
+
+    They evaluate exactly the expressions of :meth:`AeroRotor.torque_pu`, :meth:`AeroRotor.cp`,
+    :meth:`AeroRotor.tip_speed_ratio` and :meth:`AeroRotor.power_pu` in the same order (so the
+    results are identical to the last bit); ``sample`` evaluates Cp once where those methods
+    evaluate it up to three times. Per call ~0.6 us instead of ~2.5 us (torque) and ~6 us (sample).
+    """
+    k_t, k_p, k_tsr = rotor.k_t, rotor.k_p, rotor.k_tsr
+    lam_min, v_min = LAMBDA_MIN, V_MIN
+    cpf = rotor._cp
+    if rotor.model in _CP_COEFFS:
+        c1, c2, c3, c4, c5, c6 = _CP_COEFFS[rotor.model]
+        exp = math.exp
+
+        def cpf(lam: float, beta: float) -> float:   # _cp_generic, inlined coefficients
+            b = beta if beta > 0.0 else 0.0
+            den = lam + 0.08 * b
+            if den <= 0.0:
+                return 0.0
+            x = 1.0 / den - 0.035 / (b * b * b + 1.0)
+            if x <= 0.0:
+                return 0.0
+            cp = c1 * (c2 * x - c3 * b - c4) * exp(-c5 * x) + c6 * lam
+            return cp if cp > 0.0 else 0.0
+
+    def torque(v: float, w_t: float, beta: float) -> float:
+        if v <= 0.0:
+            return 0.0
+        lam = k_tsr * (w_t if w_t > 0.0 else 0.0) / (v if v > v_min else v_min)
+        if not lam > lam_min:
+            lam = lam_min
+        return k_t * v * v * (cpf(lam, beta) / lam)
+
+    def sample(v: float, w_t: float, beta: float) -> tuple[float, float, float, float]:
+        tsr = k_tsr * (w_t if w_t > 0.0 else 0.0) / (v if v > v_min else v_min)
+        cp = cpf(tsr if tsr > 0.0 else 0.0, beta)
+        if v <= 0.0:
+            return 0.0, cp, tsr, 0.0
+        cq = cp / tsr if tsr > lam_min else cpf(lam_min, beta) / lam_min
+        return k_t * v * v * cq, cp, tsr, k_p * v * v * v * cp
+
+    return torque, sample
 
 
 def k_opt_pu(rotor: AeroRotor) -> float:

@@ -80,6 +80,8 @@ class CurrentSourcePlant:
         self.Z_l = complex(p.R_line, p.X_line)
         self.i_max = float(p.cs_i_max)
         self.v_min = float(p.cs_v_min)
+        # losses cannot exceed those of twice the current limit in every winding
+        self._loss_max = (float(p.Rs) + float(p.Rr) + float(p.R_g)) * (2.0 * self.i_max) ** 2
         self.K_Q = float(p.cs_K_Q)
         self.R_g = float(p.R_g)
         # state
@@ -131,23 +133,34 @@ class CurrentSourcePlant:
         return max(V, 1e-6)
 
     def _torque_estimate(self, w_g: float, iterations: int = 1) -> None:
-        """``T_e = (P + P_loss)/w_g`` with the losses of the DFIG equivalent circuit (module docstring)."""
+        """``T_e = (P + P_loss)/w_g`` with the losses of the DFIG equivalent circuit (module docstring).
+
+        The loss currents are evaluated at a voltage no lower than ``cs_v_min`` (the same floor as
+        the current commands), so that in a deep dip they stay of the order of the limited injected
+        current instead of growing as ``P / |v|``.
+        """
         mc = self.mc
         v = self.v
         V = abs(v)
+        Vf = max(V, self.v_min)
+        vf = v * (Vf / V) if V > 0.0 else complex(Vf, 0.0)
         P = V * self.I_p
         Q = V * self.I_q
         s = 1.0 - w_g
+        i_lim = 2.0 * self.i_max
         P_s = self.P_s
         for _ in range(iterations):
-            p_r = steady_machine(mc, v, P_s, Q, s)[4]
-            P_s = P + p_r + self.R_g * ((P - P_s) / V) ** 2   # P = P_s + P_g, P_g = -(p_r + R_g |i_g|^2)
-        i_s, i_r = steady_machine(mc, v, P_s, Q, s)[:2]
+            p_r = steady_machine(mc, vf, P_s, Q, s)[4]
+            i_g = min(abs(P - P_s) / Vf, i_lim)
+            P_s = P + p_r + self.R_g * i_g ** 2   # P = P_s + P_g, P_g = -(p_r + R_g |i_g|^2)
+            P_s = max(-i_lim * Vf, min(i_lim * Vf, P_s))
+        i_s, i_r = steady_machine(mc, vf, P_s, Q, s)[:2]
+        i_g = min(abs(P - P_s) / Vf, i_lim)
         loss = (mc.Rs * (i_s.real ** 2 + i_s.imag ** 2) + mc.Rr * (i_r.real ** 2 + i_r.imag ** 2)
-                + self.R_g * ((P - P_s) / V) ** 2)
+                + self.R_g * i_g ** 2)
         self.P_s = P_s
         self.P = P
-        self.T_e = (P + loss) / max(w_g, _W_G_MIN)
+        self.T_e = (P + min(loss, self._loss_max)) / max(w_g, _W_G_MIN)
 
     # --- component protocol ------------------------------------------------------------------------
     def initialise(self, op: Mapping[str, tuple]) -> None:
@@ -186,7 +199,7 @@ class CurrentSourcePlant:
     def _make_meas(self) -> tuple:
         v = self.v
         V = abs(v)
-        i_out = complex(self.I_p, -self.I_q) * (v / V)
+        i_out = complex(self.I_p, -self.I_q) * (v / V if V > 0.0 else 1.0)
         P = V * self.I_p
         Q = V * self.I_q
         vals = {"v_sd": v.real, "v_sq": v.imag, "i_sd": -i_out.real, "i_sq": -i_out.imag, "v_dc": 1.0,
@@ -197,6 +210,12 @@ class CurrentSourcePlant:
         g = inputs["grid"]
         cmd = inputs["rsc_cmd"]
         w_g = inputs["mech"].w_g
+        for name, x in (("rsc_cmd.P_ref", cmd.P_ref), ("rsc_cmd.Q_ref", cmd.Q_ref), ("mech.w_g", w_g),
+                        ("grid.v_pos", g.v_pos)):
+            if not math.isfinite(x):
+                # reported at the end of the step it would have computed, like the state checks
+                raise SimulationDiverged(f"electrical_plant input {name}", x, seconds(t_ns + self.period_ns),
+                                         "finite")
         te0, p0 = self.T_e, self.P
         # commands from the algebraic state at t (inputs held over the period)
         V = abs(self.v)

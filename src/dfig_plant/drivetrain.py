@@ -29,9 +29,19 @@ port's ``T_shaft`` is that same torque delivered to the generator, ``T_aero - fr
 an equilibrium: ``T_m = op['torque'].T_e + friction w`` (``op['mech'].T_aero`` if op has no torque
 sample), ``P_m = T_m w_t``, and the two-mass twist is set to ``T_e / K_s``.
 
-Integration: classic RK4 over the mech period with the inputs (wind, pitch, T_e) held, in
-``n`` equal sub-steps chosen so that ``omega_max h <= 0.05`` (``omega_max`` = torsional mode plus the
-damping rate): the RK4 phase error per sub-step is then ~1e-8, for K_s up to 3 pu/el.rad and beyond.
+Integration (one call per mech period, wind, pitch and T_e held): the shaft equations are linear,
+so they are integrated *exactly* with the matrix exponential of the augmented system
+(``[x, T_a, T_e, s]`` with ``dT_a/dt = s``), precomputed once for the period ``h``::
+
+    x_{k+1} = x_k + (Phi - I) x_k + g_a T_a,k + g_e T_e + g_s s_k
+
+The driving torque (the only nonlinearity, through the tip-speed ratio) is taken as a ramp over the
+period (trapezoidal): ``T_a,k`` at the period start, ``s_k = (T_a(w_t^pred) - T_a,k) / h`` with
+``w_t^pred`` the end speed predicted with the torque held. The aerodynamic damping dT_a/dw_t
+(|dT_a/dw_t| / 2 H_t ~ 0.1 1/s) is four orders of magnitude below 1/h, so this adds a relative error
+O((h dT_a/dw / 2H)^2) ~ 1e-8 per period on top of the exact shaft; the torsional mode is exact at any
+period and any stiffness (no sub-steps, no stability limit). Two torque evaluations per period
+(the first one usually shared with the output's), instead of RK4's four per sub-step.
 
 Default shaft data: the MathWorks 1.5 MW set (reference_data.md: H_t 4.32 s, H_g 0.685 s, 1.11 pu/rad
 at w0 = 125.66 rad/s, D_s 1.5 pu, generator friction 0.01 pu). Only ``K_s w0`` enters the per-unit
@@ -82,8 +92,41 @@ DRIVETRAIN_PARAMS: tuple[Param, ...] = (
 
 PARAMS: tuple[Param, ...] = merge_decls(AERO_ALL_PARAMS, DRIVETRAIN_PARAMS)
 
-#: RK4 sub-step criterion omega_max * h
-_OMEGA_H = 0.05
+
+def shaft_matrices(params: Any, w_b: float, two_mass: bool) -> tuple[tuple[tuple[float, ...], ...], ...]:
+    """(A, B) of ``dx/dt = A x + B [T_a, T_e]``: x = (w_t, w_g, twist) for two masses, (w,) for one."""
+    H_t, H_g, K_s, D_s, fr = params.H_t, params.H_g, params.K_s, params.D_s, params.friction
+    if two_mass:
+        a, g = 1.0 / (2.0 * H_t), 1.0 / (2.0 * H_g)
+        A = ((-(fr + D_s) * a, D_s * a, -K_s * a),
+             (D_s * g, -D_s * g, K_s * g),
+             (w_b, -w_b, 0.0))
+        B = ((a, 0.0), (0.0, -g), (0.0, 0.0))
+    else:
+        m = 1.0 / (2.0 * (H_t + H_g))
+        A = ((-fr * m,),)
+        B = ((m, -m),)
+    return A, B
+
+
+def discretise(A, B, h: float) -> tuple[list[list[float]], list[float], list[float], list[float]]:
+    """Exact discretisation over ``h`` for the input ``[T_a0 + s t, T_e]``: (Phi - I, g_a, g_e, g_s).
+
+    ``expm(h M)`` of the augmented generator ``M = [[A, B, 0], [0, 0, e_1], [0, 0, 0]]`` (state
+    ``[x, T_a, T_e, s]``, ``dT_a/dt = s``) holds Phi and the three input columns in its top rows.
+    """
+    import numpy as np
+    from scipy.linalg import expm
+
+    n = len(A)
+    M = np.zeros((n + 3, n + 3))
+    M[:n, :n] = A
+    M[:n, n:n + 2] = B
+    M[n, n + 2] = 1.0
+    E = expm(M * h)
+    D = E[:n, :n] - np.eye(n)
+    return ([[float(v) for v in row] for row in D], [float(v) for v in E[:n, n]], [float(v) for v in E[:n, n + 1]],
+            [float(v) for v in E[:n, n + 2]])
 
 
 class Drivetrain:
@@ -104,12 +147,14 @@ class Drivetrain:
         self.mode = p.torque_mode
         self.mech_from_op = p.mech_from_op
         self.T_m, self.P_m = p.T_m, p.P_m
-        h = self.period_ns * 1e-9
-        inv_h = 1.0 / (2.0 * p.H_t) + 1.0 / (2.0 * p.H_g)
-        omega = (math.sqrt(p.K_s * self.w_b * inv_h) + p.D_s * inv_h) if self.two_mass else 0.0
-        omega += p.friction / (2.0 * min(p.H_t, p.H_g))
-        self.n_sub = max(1, math.ceil(omega * h / _OMEGA_H))
-        self.h = h / self.n_sub
+        self.h = self.period_ns * 1e-9
+        self.A, self.B = shaft_matrices(p, self.w_b, self.two_mass)
+        self._D, self._g_a, self._g_e, self._g_s = discretise(self.A, self.B, self.h)
+        self._torque_fn = self.rotor.torque_fn
+        self._sample_fn = self.rotor.sample_fn
+        self._w_lim = p.w_diverged
+        self._K_s, self._friction = p.K_s, p.friction
+        self._last = (math.nan, math.nan, math.nan, 0.0)     # (w_t, v, beta, T_aero) of the last aero evaluation
         self._mech_type = PORTS["mech"].type
         # state (set by initialise; a resting machine at 1 pu until then)
         self.w_t = self.w_g = 1.0
@@ -130,7 +175,12 @@ class Drivetrain:
     def _drive(self, w_t: float, v: float, beta: float) -> float:
         """Driving torque on the turbine mass [pu] for the selected torque_mode."""
         if self.mode == "aero":
-            return self.rotor.torque_pu(v, w_t, beta)
+            last = self._last
+            if last[0] == w_t and last[1] == v and last[2] == beta:
+                return last[3]
+            T = self._torque_fn(v, w_t, beta)
+            self._last = (w_t, v, beta, T)
+            return T
         if self.mode == "constant_torque":
             return self.T_m
         return self.P_m / (w_t if w_t > 1e-3 else 1e-3)
@@ -155,13 +205,12 @@ class Drivetrain:
 
     def _sample(self, w_g: float, w_t: float, th: float, T: float, T_shaft: float, v: float, beta: float) -> tuple:
         rotor = self.rotor
-        tsr = rotor.tip_speed_ratio(w_t, v)
         if self.mode == "aero":
-            cp = rotor.cp(tsr, beta)
-            P = rotor.power_pu(v, w_t, beta)
-        else:
-            P = T * w_t
-            cp = P / (rotor.k_p * v ** 3) if v > 0.1 else 0.0
+            T_a, cp, tsr, P = self._sample_fn(v, w_t, beta)
+            return self._mech_type(w_g, w_t, T, T_shaft, th, cp, tsr, P)
+        tsr = rotor.tip_speed_ratio(w_t, v)
+        P = T * w_t
+        cp = P / (rotor.k_p * v ** 3) if v > 0.1 else 0.0
         return self._mech_type(w_g, w_t, T, T_shaft, th, cp, tsr, P)
 
     # --- component protocol ---------------------------------------------------------------------
@@ -195,9 +244,15 @@ class Drivetrain:
     def output(self, port: str, t_ns: int) -> tuple:
         if port != "mech":
             raise KeyError(f"drivetrain has no output port {port!r}; it has: mech")
-        T = self._drive(self.w_t, self.v, self.beta)
-        T_shaft = self.params.K_s * self.th if self.two_mass else T - self.params.friction * self.w_g
-        return self._sample(self.w_g, self.w_t, self.th, T, T_shaft, self.v, self.beta)
+        w_t, v, beta = self.w_t, self.v, self.beta
+        if self.mode == "aero":
+            T, cp, tsr, P = self._sample_fn(v, w_t, beta)
+            self._last = (w_t, v, beta, T)
+            T_shaft = self._K_s * self.th if self.two_mass else T - self._friction * self.w_g
+            return self._mech_type(self.w_g, w_t, T, T_shaft, self.th, cp, tsr, P)
+        T = self._drive(w_t, v, beta)
+        T_shaft = self._K_s * self.th if self.two_mass else T - self._friction * self.w_g
+        return self._sample(self.w_g, w_t, self.th, T, T_shaft, v, beta)
 
     def _deriv(self, w_t: float, w_g: float, th: float, v: float, beta: float, T_e: float) -> tuple:
         p = self.params
@@ -211,30 +266,43 @@ class Drivetrain:
         return a, a, 0.0
 
     def step(self, t_ns: int, inputs: Mapping[str, tuple]) -> None:
-        """Advance one mech period with wind, pitch and T_e held (RK4, ``n_sub`` sub-steps)."""
+        """Advance one mech period with wind, pitch and T_e held (exact shaft, trapezoidal drive torque)."""
         v = float(inputs["wind"].v_wind) if "wind" in inputs else self.v
         beta = float(inputs["pitch"].beta) if "pitch" in inputs else self.beta
         T_e = float(inputs["torque"].T_e)
         self.v, self.beta, self.T_e = v, beta, T_e
-        h = self.h
-        w_t, w_g, th = self.w_t, self.w_g, self.th
-        f = self._deriv
-        for _ in range(self.n_sub):
-            k1 = f(w_t, w_g, th, v, beta, T_e)
-            k2 = f(w_t + 0.5 * h * k1[0], w_g + 0.5 * h * k1[1], th + 0.5 * h * k1[2], v, beta, T_e)
-            k3 = f(w_t + 0.5 * h * k2[0], w_g + 0.5 * h * k2[1], th + 0.5 * h * k2[2], v, beta, T_e)
-            k4 = f(w_t + h * k3[0], w_g + h * k3[1], th + h * k3[2], v, beta, T_e)
-            w_t += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
-            w_g += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
-            th += h / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])
-        if not self.two_mass:
-            w_t = w_g
-        lim = self.params.w_diverged
-        t_s = (t_ns + self.period_ns) * 1e-9
-        for name, val in (("w_g", w_g), ("w_t", w_t)):
-            if not (abs(val) <= lim):          # also catches NaN
-                raise SimulationDiverged(f"drivetrain.{name}", val, t_s, f"|{name}| <= {lim:g} pu")
-        if not math.isfinite(th):
+        drive = self._drive
+        D, g_a, g_e = self._D, self._g_a, self._g_e
+        if self.two_mass:
+            w_t, w_g, th = self.w_t, self.w_g, self.th
+            (d00, d01, d02), (d10, d11, d12), (d20, d21, d22) = D
+            T0 = drive(w_t, v, beta)
+            if self.mode == "constant_torque":
+                s = 0.0
+            else:   # predictor: torque held; the ramp slope from the torque at the predicted end speed
+                w_t1 = w_t + (d00 * w_t + d01 * w_g + d02 * th + g_a[0] * T0 + g_e[0] * T_e)
+                s = (drive(w_t1, v, beta) - T0) / self.h
+            g_s = self._g_s
+            dw_t = d00 * w_t + d01 * w_g + d02 * th + g_a[0] * T0 + g_e[0] * T_e + g_s[0] * s
+            dw_g = d10 * w_t + d11 * w_g + d12 * th + g_a[1] * T0 + g_e[1] * T_e + g_s[1] * s
+            dth = d20 * w_t + d21 * w_g + d22 * th + g_a[2] * T0 + g_e[2] * T_e + g_s[2] * s
+            w_t, w_g, th = w_t + dw_t, w_g + dw_g, th + dth
+        else:
+            w = self.w_g
+            d = D[0][0]
+            T0 = drive(w, v, beta)
+            if self.mode == "constant_torque":
+                s = 0.0
+            else:
+                s = (drive(w + (d * w + g_a[0] * T0 + g_e[0] * T_e), v, beta) - T0) / self.h
+            w_g = w_t = w + (d * w + g_a[0] * T0 + g_e[0] * T_e + self._g_s[0] * s)
+            th = 0.0
+        lim = self._w_lim
+        if not (abs(w_g) <= lim and abs(w_t) <= lim and math.isfinite(th)):     # also catches NaN
+            t_s = (t_ns + self.period_ns) * 1e-9
+            for name, val in (("w_g", w_g), ("w_t", w_t)):
+                if not (abs(val) <= lim):
+                    raise SimulationDiverged(f"drivetrain.{name}", val, t_s, f"|{name}| <= {lim:g} pu")
             raise SimulationDiverged("drivetrain.twist", th, t_s)
         self.w_t, self.w_g, self.th = w_t, w_g, th
 
@@ -242,7 +310,7 @@ class Drivetrain:
         return {
             "shaft": self.params.shaft,
             "torque_mode": self.mode,
-            "rk4_substeps": str(self.n_sub),
+            "integration": "exact shaft (matrix exponential), trapezoidal drive torque",
             "torsional_mode_Hz": f"{self.torsional_frequency_hz():.3f}",
             "init_residual_pu_per_s": f"{self.init_residual:.3g}",
         }

@@ -350,6 +350,10 @@ class FaultRequest:
         return FrequencyStep(start, clear, f)
 
 
+#: longest fault time or duration accepted (s): a year of simulated time, far inside int64 nanoseconds
+MAX_TIME_S = 3.15e7
+
+
 def _bad(kind: str, msg: str) -> ScenarioError:
     return ScenarioError(f"{kind}: {msg}")
 
@@ -358,7 +362,7 @@ def _check_request(kind: str, fields: dict[str, Any]) -> FaultRequest:
     allowed = _TIME_KEYS + FIELDS[kind]
     for key, value in fields.items():
         if key not in allowed:
-            hint = difflib.get_close_matches(key, allowed, n=1)
+            hint = difflib.get_close_matches(key, allowed, n=1) if isinstance(key, str) else []
             raise _bad(kind, f"unknown field {key!r}" + (f" (did you mean {hint[0]!r}?)" if hint else "")
                        + f"; allowed: {', '.join(allowed)}")
         if key in _STRING_FIELDS:
@@ -391,6 +395,9 @@ def _check_request(kind: str, fields: dict[str, Any]) -> FaultRequest:
             raise _bad(kind, f"{key} = {fields[key]:g} s; allowed: >= 0 s")
     if "duration" in fields and not fields["duration"] > 0:
         raise _bad(kind, f"duration = {fields['duration']:g} s; allowed: > 0 s")
+    for key in ("at", "in", "duration"):
+        if key in fields and fields[key] > MAX_TIME_S:
+            raise _bad(kind, f"{key} = {fields[key]:g} s; allowed: <= {MAX_TIME_S:g} s (a year)")
     if kind in ("balanced_dip", "single_phase_dip", "two_phase_dip", "unbalanced_dip") and "duration" not in fields:
         raise _bad(kind, "missing duration=... (s); a dip must clear: allowed > 0 s")
     if kind in ("balanced_dip", "single_phase_dip", "two_phase_dip"):

@@ -83,8 +83,15 @@ def operating_point(components: Mapping[str, Component], scenario) -> dict[str, 
     q_ref = rsc.steady_q_ref()
     beta0 = pitch.steady_beta()
 
+    def steady(w: float, p: float) -> dict:
+        try:
+            return plant.steady_state(w, p, q_ref, grid0)
+        except ArithmeticError as exc:
+            raise ScenarioError(f"no steady operating point: the electrical steady state at w_g = {w:.4g} pu, "
+                                f"P = {p:.4g} pu did not converge ({exc}); check the machine parameters") from None
+
     def t_e(w: float, p: float) -> float:
-        return plant.steady_state(w, p, q_ref, grid0)["torque"].T_e
+        return steady(w, p)["torque"].T_e
 
     def surplus(w: float, p: float, beta: float = beta0) -> float:
         return dt.steady_mech(v0, w, beta).T_shaft - t_e(w, p)
@@ -122,7 +129,7 @@ def operating_point(components: Mapping[str, Component], scenario) -> dict[str, 
         raise ScenarioError(f"rsc_controller power reference mode {mode!r} has no steady-state rule")
 
     op: dict[str, tuple] = {"wind": wind.output("wind", 0)._replace(v_wind=v0), "grid": grid0}
-    op.update(plant.steady_state(w, p, q_ref, grid0))
+    op.update(steady(w, p))
     op["mech"] = dt.steady_mech(v0, w, beta)
     op["pitch"] = pitch.steady_output(beta)
     return op

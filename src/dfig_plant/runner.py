@@ -83,6 +83,12 @@ class Runner:
     With ``check_finite`` (default) every published sample is checked: a NaN or inf stops the run
     with :class:`SimulationDiverged` naming the producer, port, field and sim time, before any
     consumer sees it (the components' own bounds checks name the diverging state).
+
+    The schedule repeats every ``cycle`` (the least common multiple of the periods, the slow period
+    with the default rates): at construction each tick of the cycle gets its tuple of
+    ``(role, output, port, log)`` to publish and ``(role, step, inputs)`` to step, so a tick does no
+    modulo tests and no recording decisions. ``step_time_s[role]`` accumulates the wall time spent
+    inside each component's ``step`` (not its ``output`` nor the runner's own work).
     """
 
     def __init__(self, components: Mapping[str, Component], rates: Rates, record: bool = True,
@@ -92,42 +98,87 @@ class Runner:
         self.rates = rates
         self.t_ns = 0
         self.latest: dict[str, tuple] = {}
-        self.record = record
-        self.record_ports = record_ports
         self.check_finite = check_finite
         self._log: dict[str, tuple[list, list]] = {}
         self.step_time_s: dict[str, float] = {role: 0.0 for role in components}
         # per component: (period, [(port, port_period)], inputs)
         self._plan = [(role, c, c.period_ns, [(p, rates.port_period(p)) for p in c.outputs], c.inputs)
                       for role, c in self.components.items()]
+        self._record, self._record_ports = record, record_ports
+        self._published_at = -1           # time of the last publish_only (its samples are recorded)
+        self._build_schedule()
+
+    # the recording choices are compiled into the schedule: changing them rebuilds it
+    @property
+    def record(self) -> bool:
+        return self._record
+
+    @record.setter
+    def record(self, value: bool) -> None:
+        self._record = bool(value)
+        self._build_schedule()
+
+    @property
+    def record_ports(self) -> tuple[str, ...] | None:
+        return self._record_ports
+
+    @record_ports.setter
+    def record_ports(self, value: tuple[str, ...] | None) -> None:
+        self._record_ports = value
+        self._build_schedule()
+
+    def _recorded(self, port: str) -> bool:
+        return self._record and (self._record_ports is None or port in self._record_ports)
+
+    def _build_schedule(self) -> None:
+        ctrl = self.rates.control_ns
+        cycle = ctrl
+        for _, _, period, outs, _ in self._plan:
+            for q in (period, *(pp for _, pp in outs)):
+                cycle = cycle * q // math.gcd(cycle, q)
+        phases = []
+        for k in range(cycle // ctrl):
+            t = k * ctrl
+            pubs, steps = [], []
+            for role, c, period, outs, ins in self._plan:
+                if t % period:
+                    continue
+                for port, pp in outs:
+                    if t % pp == 0:
+                        log = self._log.setdefault(port, ([], [])) if self._recorded(port) else None
+                        pubs.append((role, c.output, port, log))
+                steps.append((role, c.step, tuple(ins)))
+            phases.append((tuple(pubs), tuple(steps)))
+        self._cycle_ns, self._phases = cycle, phases
 
     def tick(self) -> None:
         """Run one control period: publish, then step (see module docstring)."""
         t = self.t_ns
+        ctrl = self.rates.control_ns
+        if t % ctrl:
+            raise ValueError(f"runner time {t} ns is not a multiple of the control period {ctrl} ns")
+        pubs, steps = self._phases[(t % self._cycle_ns) // ctrl]
         latest = self.latest
-        for role, c, period, outs, _ in self._plan:
-            if t % period:
-                continue
-            for port, pp in outs:
-                if t % pp == 0:
-                    sample = c.output(port, t)
-                    if self.check_finite:
-                        x = sum(sample)
-                        if x - x:  # NaN or inf in a field (the sum of finite fields is finite)
-                            _check_sample(role, port, sample, t)
-                    latest[port] = sample
-                    if self.record and (self.record_ports is None or port in self.record_ports):
-                        ts, vs = self._log.setdefault(port, ([], []))
-                        if not ts or ts[-1] != t:  # already recorded by publish_only when resuming
-                            ts.append(t)
-                            vs.append(sample)
-        for role, c, period, _, ins in self._plan:
-            if t % period:
-                continue
-            t0 = time.perf_counter()
-            c.step(t, {p: latest[p] for p in ins})
-            self.step_time_s[role] += time.perf_counter() - t0
-        self.t_ns = t + self.rates.control_ns
+        check = self.check_finite
+        resumed = t == self._published_at          # publish_only already recorded these samples
+        for role, output, port, log in pubs:
+            sample = output(port, t)
+            if check:
+                x = sum(sample)
+                if x - x:  # NaN or inf in a field (the sum of finite fields is finite)
+                    _check_sample(role, port, sample, t)
+            latest[port] = sample
+            if log is not None and not (resumed and log[0] and log[0][-1] == t):
+                log[0].append(t)
+                log[1].append(sample)
+        spent = self.step_time_s
+        perf = time.perf_counter
+        for role, step, ins in steps:
+            inputs = {p: latest[p] for p in ins}
+            t0 = perf()
+            step(t, inputs)
+            spent[role] += perf() - t0
+        self.t_ns = t + ctrl
 
     def run_until(self, t_end_ns: int, progress: Callable[[int], None] | None = None,
                   progress_every_ns: int = 0) -> None:
@@ -147,7 +198,8 @@ class Runner:
             if t % period:
                 continue
             for port, pp in outs:
-                if t % pp == 0 and self.record and (self.record_ports is None or port in self.record_ports):
+                if t % pp == 0 and self._recorded(port):
+                    self._published_at = t
                     ts, vs = self._log.setdefault(port, ([], []))
                     if not ts or ts[-1] != t:
                         sample = c.output(port, t)
@@ -161,6 +213,8 @@ class Runner:
     def trajectory(self) -> Trajectory:
         out: Trajectory = {}
         for port, (ts, vs) in self._log.items():
+            if not ts:
+                continue
             out[port] = Series(np.asarray(ts, dtype=np.int64), np.asarray(vs, dtype=float).reshape(len(ts), -1),
                                PORTS[port].field_names)
         return out

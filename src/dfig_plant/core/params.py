@@ -18,6 +18,9 @@ from .errors import ParameterError
 
 Scalar = float | int | str | bool
 
+#: the words YAML 1.1 (PyYAML) turns into booleans, for choice parameters such as lvrt: off
+YAML11_BOOLS = {True: {"on", "yes", "true", "y"}, False: {"off", "no", "false", "n"}}
+
 
 @dataclass(frozen=True)
 class Param:
@@ -73,6 +76,11 @@ class Param:
                 raise fail("not a boolean")
             return value
         if kind is str:
+            if isinstance(value, bool) and self.choices is not None:
+                # YAML 1.1 reads off/on/yes/no as booleans: take the one choice that word can be
+                words = YAML11_BOOLS[value] & set(self.choices)
+                if len(words) == 1:
+                    value = words.pop()
             if not isinstance(value, str):
                 raise fail("not a string")
             if self.choices is not None and value not in self.choices:
@@ -95,7 +103,10 @@ class Param:
                 raise fail("not an integer")
             value = int(value)
         else:
-            value = float(value)
+            try:
+                value = float(value)
+            except OverflowError:
+                raise fail("not finite") from None
             if not math.isfinite(value):
                 raise fail("not finite")
         if self.low is not None and (value < self.low or (self.low_open and value == self.low)):

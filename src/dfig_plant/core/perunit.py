@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from .errors import ParameterError
 from .params import Param
 
 RATINGS: tuple[Param, ...] = (
@@ -89,6 +90,9 @@ class Bases(NamedTuple):
     @classmethod
     def from_params(cls, p) -> "Bases":
         S = float(p["S_rated"])
+        if float(p["P_rated"]) > S:
+            raise ParameterError(f"P_rated = {float(p['P_rated']):g} W: allowed at most S_rated = {S:g} VA "
+                                 "(rated active power cannot exceed the rated apparent power)")
         V = math.sqrt(2.0 / 3.0) * float(p["V_rated"])
         I = 2.0 * S / (3.0 * V)
         w = 2.0 * math.pi * float(p["f_nominal"])
