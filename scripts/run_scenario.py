@@ -135,7 +135,8 @@ class Plan:
             if role not in ROLES:
                 raise KeyError(f"--without {role}: unknown role; allowed: {', '.join(ROLES)}")
             if role not in self.roles:
-                raise KeyError(f"--without {role}: model {first.model} has no such node; roles: {', '.join(self.roles)}")
+                raise KeyError(f"--without {role}: model {first.model} has no such node; "
+                               f"roles: {', '.join(self.roles)}")
         self.started_roles = tuple(r for r in self.roles if r not in args.without)
         for ns, sc in self.scenarios.items():
             try:
@@ -486,6 +487,8 @@ def main(argv: list[str] | None = None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
+    from dfig_msgs_py.lockstep import LockstepError
+
     rclpy.init()
     launch = Launch(plan)
     rc = EXIT_OK
@@ -494,6 +497,10 @@ def main(argv: list[str] | None = None) -> int:
         rc = launch.run()
     except (KeyboardInterrupt, ExternalShutdownException):
         rc = EXIT_INTERRUPT
+    except DfigError as exc:          # a node refused its parameters (composed mode)
+        launch.failure, rc = str(exc), EXIT_CONFIG
+    except LockstepError as exc:      # a node failed during the handshake (composed mode)
+        launch.failure, rc = str(exc), EXIT_NODE
     finally:
         launch.stop()
     if launch.probe is not None and rc in (EXIT_OK,) and args.npz:

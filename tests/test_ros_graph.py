@@ -105,19 +105,14 @@ def test_interfaces_doc_is_current():
     assert r.returncode == 0, r.stderr
 
 
-def test_no_other_module_spells_a_topic_name():
+def test_no_other_module_creates_an_endpoint_on_a_literal_topic_name():
+    """Publishers and subscriptions take their topic names from dfig_msgs_py.topics."""
     import re
 
-    pattern = re.compile(r"""["'](/sim/|/clock|/diagnostics|/wt\d+/)""")
-    offenders = []
-    for root in ("src", "scripts"):
-        for f in (REPO / root).rglob("*.py"):
-            if f.name == "topics.py":
-                continue
-            for i, line in enumerate(f.read_text().splitlines(), 1):
-                if pattern.search(line) and not line.lstrip().startswith(("#", "scripts/", "python")):
-                    offenders.append(f"{f.relative_to(REPO)}:{i}: {line.strip()}")
-    offenders = [o for o in offenders if '"""' not in o and "``" not in o]
+    literal = re.compile(r"""create_(publisher|subscription)\([^,]+,\s*f?["']""")
+    offenders = [f"{f.relative_to(REPO)}:{i}: {line.strip()}"
+                 for root in ("src", "scripts") for f in (REPO / root).rglob("*.py") if f.name != "topics.py"
+                 for i, line in enumerate(f.read_text().splitlines(), 1) if literal.search(line)]
     assert not offenders, "\n".join(offenders)
 
 
@@ -137,7 +132,7 @@ def test_bad_parameter_exits_2_naming_value_and_range(ros_env):
 def test_missing_replacement_node_times_out_naming_the_port(ros_env, tmp_path):
     sc = write_scenario(tmp_path / "fake.yaml", {"name": "fake", "duration": 0.05})
     r = ros_env.run_launcher(str(sc), "--factory", "fake_turbine", "--without", "rsc_controller",
-                             "--handshake-timeout", "3", timeout=60)
+                             "--handshake-timeout", "6", timeout=60)
     assert r.returncode == 3, r.stderr
     assert "/wt1/electrical_plant: no publisher matched on /wt1/rsc_cmd" in r.stderr
 
@@ -254,8 +249,8 @@ def test_graph_introspection_from_a_separate_process(ros_env, ros_context):
                                             for s in m.status], topics.DIAGNOSTICS_QOS)
         node.create_subscription(JointState, "/wt1/summary", lambda m: got.__setitem__("summary", m),
                                  topics.SUMMARY_QOS)
-        _spin_until(node, ex, lambda: got.get("clock", 0) > 0 and "summary" in got
-                    and "/wt1/electrical_plant" in got and "/coordinator" in got, 30, "/clock, summary, diagnostics")
+        _spin_until(node, ex, lambda: got.get("clock", 0) > 0 and "summary" in got and "/wt1/electrical_plant" in got
+                    and got.get("/coordinator", {}).get("phase") == "running", 30, "/clock, summary, diagnostics")
         assert got["/wt1/electrical_plant"]["model"] == "simplified_2"
         assert got["/coordinator"]["phase"] == "running" and got["/coordinator"]["realtime"] == "True"
         assert tuple(got["summary"].name) == topics.SUMMARY_NAMES

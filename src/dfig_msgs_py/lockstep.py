@@ -40,7 +40,6 @@ from rosgraph_msgs.msg import Clock
 from diagnostic_msgs.msg import DiagnosticArray
 
 from . import topics
-from .ports import PORTS
 
 DEFAULT_FACTORY = "dfig_plant.assembly"
 #: wall-time period of the handshake status messages and of /diagnostics
@@ -146,7 +145,8 @@ class LockstepNode(Node):
                     f"{self.fqn}: parameter {name} = {got!r} given as a ROS parameter differs from the scenario "
                     f"value {want!r}; set component parameters in the scenario file or through 'overrides' "
                     f"({self.role}.{name}=VALUE) so that every node of the turbine solves the same operating point")
-        info = {"model": (self.scenario.model, ParameterType.PARAMETER_STRING, "model variant (read from the scenario)"),
+        info = {"model": (self.scenario.model, ParameterType.PARAMETER_STRING,
+                          "model variant (read from the scenario)"),
                 "rates.control_period": (self.scenario.rates.control_ns * 1e-9, ParameterType.PARAMETER_DOUBLE,
                                          "control exchange period [s]"),
                 "rates.mech_period": (self.scenario.rates.mech_ns * 1e-9, ParameterType.PARAMETER_DOUBLE,

@@ -1,4 +1,5 @@
-"""ROS node of the grid-side converter controller (role ``gsc_controller``): :class:`dfig_control.gsc.GscController` through the lockstep adapter.
+"""ROS node of the grid-side converter controller (role ``gsc_controller``):
+:class:`dfig_control.gsc.GscController` through the lockstep adapter.
 
 Run alone: ``python -m dfig_control.nodes.gsc_controller --ros-args -r __ns:=/wt1 -p scenario:=SCENARIO.yaml``
 (normally started by ``scripts/run_scenario.py``).

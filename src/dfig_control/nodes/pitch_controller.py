@@ -1,4 +1,5 @@
-"""ROS node of the pitch controller (role ``pitch_controller``): :class:`dfig_control.pitch.PitchController` through the lockstep adapter.
+"""ROS node of the pitch controller (role ``pitch_controller``):
+:class:`dfig_control.pitch.PitchController` through the lockstep adapter.
 
 Run alone: ``python -m dfig_control.nodes.pitch_controller --ros-args -r __ns:=/wt1 -p scenario:=SCENARIO.yaml``
 (normally started by ``scripts/run_scenario.py``).

@@ -1,4 +1,5 @@
-"""ROS node of the rotor-side converter controller (role ``rsc_controller``): :class:`dfig_control.rsc.RscController` through the lockstep adapter.
+"""ROS node of the rotor-side converter controller (role ``rsc_controller``):
+:class:`dfig_control.rsc.RscController` through the lockstep adapter.
 
 Run alone: ``python -m dfig_control.nodes.rsc_controller --ros-args -r __ns:=/wt1 -p scenario:=SCENARIO.yaml``
 (normally started by ``scripts/run_scenario.py``).

@@ -129,10 +129,21 @@ class Coordinator(Node):
                 if kind == "sub" and n < 1:
                     out.append(f"{name}: no publisher matched on {topic}")
                 elif kind == "pub":
-                    need = max(self.expected.min_subscribers.get(topic, 0), self.count_subscribers(topic))
+                    need = max(self.expected.min_subscribers.get(topic, 0), self._compatible_subscribers(topic))
                     if n < need:
                         out.append(f"{name}: {topic} matched {n} of {need} subscribers")
         return out
+
+    def _compatible_subscribers(self, topic: str) -> int:
+        """Subscriptions discovered on a port topic whose QoS can match the port QoS (a tool
+        subscribing with an incompatible profile would otherwise hold the handshake forever)."""
+        from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+        n = 0
+        for info in self.get_subscriptions_info_by_topic(topic):
+            if qos_check_compatible(topics.PORT_QOS, info.qos_profile)[0] != QoSCompatibility.ERROR:
+                n += 1
+        return n
 
     def handshake_ok(self) -> bool:
         """Nothing missing, continuously for ``settle_s`` (discovery of late endpoints settles)."""

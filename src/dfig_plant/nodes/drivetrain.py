@@ -1,4 +1,5 @@
-"""ROS node of the drivetrain (rotor aerodynamics and shaft) (role ``drivetrain``): :class:`dfig_plant.drivetrain.Drivetrain` through the lockstep adapter.
+"""ROS node of the drivetrain (rotor aerodynamics and shaft) (role ``drivetrain``):
+:class:`dfig_plant.drivetrain.Drivetrain` through the lockstep adapter.
 
 Run alone: ``python -m dfig_plant.nodes.drivetrain --ros-args -r __ns:=/wt1 -p scenario:=SCENARIO.yaml``
 (normally started by ``scripts/run_scenario.py``).

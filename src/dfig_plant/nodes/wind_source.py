@@ -1,4 +1,5 @@
-"""ROS node of the wind source (role ``wind_source``): :class:`dfig_plant.wind.WindSource` through the lockstep adapter.
+"""ROS node of the wind source (role ``wind_source``):
+:class:`dfig_plant.wind.WindSource` through the lockstep adapter.
 
 Run alone: ``python -m dfig_plant.nodes.wind_source --ros-args -r __ns:=/wt1 -p scenario:=SCENARIO.yaml``
 (normally started by ``scripts/run_scenario.py``).
