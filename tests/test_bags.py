@@ -150,7 +150,9 @@ def test_recorder_bag_of_a_short_run_holds_every_sample_at_sim_time(tmp_path):
         q = info.topics[f"/wt1/{name}"].qos[0]
         assert (q["reliability"], q["history"], q["depth"]) == ("reliable", "keep_last", 1000)
     assert (info.start_ns, info.end_ns) == (0, 100 * MS)
-    assert {"/wt1/summary", "/clock"} <= set(info.topics)    # (/diagnostics is ~1 Hz wall: maybe none yet)
+    # /diagnostics is ~1 Hz wall, and /clock advances only when every node has reported progress: a 0.1 s
+    # run can end within one such report, so neither is guaranteed here (the longer runs check /clock)
+    assert "/wt1/summary" in set(info.topics)
     assert info.custom["dfig.complete"] == "true" and info.custom["dfig.messages_beyond_end"] == "0"
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["storage_identifier"] == "mcap" and meta["version"] == 9

@@ -161,10 +161,11 @@ def test_ten_times_too_fast_current_loop_limit_cycles_at_the_modulation_limit_an
     comps = build_all(sc)
     traj = run(comps, sc.rates, sc.duration_s)
     d = comps["rsc_controller"].diagnostics()
-    n = comps["rsc_controller"].n_steps
+    n = round(sc.duration_s * 1e9) // sc.rates.control_ns
     assert int(d["steps_modulation_limited"]) > 0.5 * n, d
+    m_max = sc.params["rsc_controller"]["m_max"]
     m = np.hypot(traj["rsc_cmd"]["m_rd"], traj["rsc_cmd"]["m_rq"])
-    assert np.isclose(m[traj["rsc_cmd"].t > 0.1], comps["rsc_controller"].m_max, rtol=1e-6).mean() > 0.5
+    assert np.isclose(m[traj["rsc_cmd"].t > 0.1], m_max, rtol=1e-6).mean() > 0.5
 
 
 # --- far too large fine step ----------------------------------------------------------------------

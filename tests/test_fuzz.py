@@ -14,10 +14,11 @@
 * ``parse_fault`` and the injector's ``schedule`` with garbage strings and mappings: ScenarioError
   (or ParameterError) with a message, never another exception.
 
-Known bugs found by this file are pinned by ``xfail(strict=True)`` tests at the end, with the exact
-input; the generic strategies leave those inputs out (see ``KNOWN_BUG`` comments) so that the rest
-of the input space stays covered. ``DFIG_FUZZ_EXAMPLES=<factor>`` multiplies the number of examples
-(and makes the search random instead of the fixed CI sequence) for a deeper local run.
+Bugs found by this file are pinned with their exact input at the end: as regression tests once
+fixed, as ``xfail(strict=True)`` tests while open (the fuzz then discards examples that hit an open
+bug, see :func:`known_bug`, so that the rest of the input space stays covered).
+``DFIG_FUZZ_EXAMPLES=<factor>`` multiplies the number of examples (and makes the search random
+instead of the fixed CI sequence) for a deeper local run.
 """
 
 from __future__ import annotations
@@ -62,27 +63,16 @@ def assert_documented(exc: BaseException) -> None:
     assert str(exc).strip(), f"{type(exc).__name__} without a message"
 
 
-def _raised_in(exc: BaseException, filename: str) -> bool:
-    tb = exc.__traceback__
-    while tb is not None:
-        if tb.tb_frame.f_code.co_filename.endswith(filename):
-            return True
-        tb = tb.tb_next
-    return False
-
-
-def known_bug(exc: BaseException) -> str | None:
-    """Name of the xfail test pinning this failure if it is a known bug (the fuzz then discards the example)."""
-    if isinstance(exc, ArithmeticError) and not isinstance(exc, (ZeroDivisionError, OverflowError)) \
-            and "steady state" in str(exc):
-        return "test_unsolvable_steady_state_is_a_scenario_error"
-    if isinstance(exc, (ZeroDivisionError, OverflowError)) and _raised_in(exc, "current_source.py"):
-        return "test_bolted_fault_in_simplified_2_runs_through"
+def known_bug(exc: BaseException, values: dict) -> str | None:
+    """Name of the xfail test pinning this failure if it is an open bug (the fuzz then discards the example)."""
+    if isinstance(exc, SimulationDiverged) and exc.state == "drivetrain output mech.T_shaft" \
+            and 0.0 < values.get("K_s", 1.0) < 1e-300:
+        return "test_subnormal_shaft_stiffness_is_refused_or_runs_finite"
     return None
 
 
-def assert_documented_or_known(exc: BaseException) -> None:
-    bug = known_bug(exc)
+def assert_documented_or_known(exc: BaseException, values: dict) -> None:
+    bug = known_bug(exc, values)
     if bug is not None:
         note(f"known bug ({bug}): {type(exc).__name__}: {exc}")
         reject()
@@ -195,7 +185,7 @@ def test_declared_parameter_values_build_and_step_or_are_refused_with_a_document
         build_and_step(sc, role)
     except Exception as exc:  # noqa: BLE001 - the point is to classify every exception
         note(f"{type(exc).__name__}: {exc}")
-        assert_documented_or_known(exc)
+        assert_documented_or_known(exc, values)
 
 
 # --- component inputs from plausible ranges ---------------------------------------------------------
@@ -246,10 +236,6 @@ def sample_strategy(port: str, around: tuple | None = None) -> st.SearchStrategy
     return st.tuples(*fields).map(lambda v: spec.type(*v))
 
 
-#: KNOWN_BUG: simplified_2's torque estimate blows up below about this source voltage (pu)
-DEEP_DIP = 0.15
-
-
 @lru_cache(maxsize=None)
 def _default_turbine_op(model: str):
     from dfig_plant.assembly import operating_point
@@ -265,10 +251,8 @@ def test_component_steps_plausible_inputs_to_finite_outputs(role, data):
     comp = build_all(sc, roles=(role,))[role]
     op = _default_turbine_op(model)
     t = 0
-    v_min = math.inf
     for _ in range(4):
         inputs = {p: data.draw(sample_strategy(p, op.get(p)), label=p) for p in comp.inputs}
-        v_min = min(v_min, inputs["grid"].v_pos if "grid" in inputs else math.inf)
         try:
             comp.step(t, inputs)
             t += comp.period_ns
@@ -278,21 +262,16 @@ def test_component_steps_plausible_inputs_to_finite_outputs(role, data):
         except SimulationDiverged as exc:
             assert_documented(exc)
             return
-        except Exception as exc:  # noqa: BLE001
-            if role == "electrical_plant" and model == "simplified_2" and v_min < DEEP_DIP:
-                note(f"known bug (test_deep_dip_in_simplified_2_keeps_the_torque_bounded): {exc!r}")
-                reject()
-            raise
 
 
 # --- Param.check / validate -------------------------------------------------------------------------
 
 ALL_DECLS = sorted({(role, p.name): p for role in ROLES for p in declarations(role)}.items())
 
-#: KNOWN_BUG (see test_huge_integer_for_a_float_parameter_is_a_parameter_error): ints beyond the float range
-_SAFE_INTS = st.integers(-(10 ** 300), 10 ** 300)
+#: integers of any size, also beyond the float range (a 400-digit YAML literal)
+_INTS = st.one_of(st.integers(), st.sampled_from([10 ** 400, -(10 ** 400), 2 ** 63, -(2 ** 63) - 1]))
 
-_scalar_garbage = st.one_of(st.none(), st.booleans(), _SAFE_INTS, st.floats(), st.text(max_size=12),
+_scalar_garbage = st.one_of(st.none(), st.booleans(), _INTS, st.floats(), st.text(max_size=12),
                            st.binary(max_size=4), st.sampled_from(["1e-3", "nan", "inf", "true", "[1, 2]", "", " "]))
 garbage = st.one_of(_scalar_garbage, st.lists(_scalar_garbage, max_size=4), st.tuples(_scalar_garbage, _scalar_garbage),
                     st.dictionaries(st.text(max_size=4), _scalar_garbage, max_size=3),
@@ -347,8 +326,8 @@ def test_unknown_names_are_refused_with_the_known_ones(role, keys):
 @fuzz_settings(100)
 @given(role=st.sampled_from(ROLES), data=st.data())
 def test_choice_values_survive_the_override_text_round_trip(role, data):
-    """``--set role.param=value`` with any declared choice reads back that choice (KNOWN_BUG: 'off')."""
-    choices = [(n, c) for n, p in decl(role).items() if p.choices for c in p.choices if c != "off"]
+    """``--set role.param=value`` with any declared choice reads back that choice (YAML 1.1 reads 'off' as false)."""
+    choices = [(n, c) for n, p in decl(role).items() if p.choices for c in p.choices]
     if not choices:
         return
     name, choice = data.draw(st.sampled_from(choices))
@@ -360,10 +339,9 @@ def test_choice_values_survive_the_override_text_round_trip(role, data):
 # --- fault specs ------------------------------------------------------------------------------------
 
 _KEYS = sorted({k for f in FIELDS.values() for k in f} | {"at", "in", "duration", "phase", "type", "kind"})
-#: KNOWN_BUG (see test_fault_times_beyond_the_ns_range_are_a_scenario_error): |time| >= ~1e299 s overflows to_ns
-_SANE = st.one_of(st.floats(-1e3, 1e3), st.floats(allow_nan=True, allow_infinity=True).filter(
-    lambda x: not (math.isfinite(x) and abs(x) > 1e290)))
-_VALUE_TEXT = st.one_of(_SANE.map(repr), st.text(max_size=6),
+#: numbers: mostly of sensible size, also any float (times beyond the int64 ns range, NaN, inf)
+_NUM = st.one_of(st.floats(-1e3, 1e3), st.floats(allow_nan=True, allow_infinity=True))
+_VALUE_TEXT = st.one_of(_NUM.map(repr), st.text(max_size=6),
                         st.sampled_from(["a", "bc", "ab", "ca", "ac", "x", "1e", "--1", "0x10", "inf", "nan"]))
 
 
@@ -381,14 +359,14 @@ def fault_spec_text(draw) -> str:
     return " ".join(parts)
 
 
-_MAP_VALUE = st.one_of(_SANE, st.integers(-10, 10), st.booleans(), st.none(), st.text(max_size=5),
+_MAP_VALUE = st.one_of(_NUM, st.integers(-10, 10), st.booleans(), st.none(), st.text(max_size=5),
                        st.lists(st.floats(), max_size=2), st.sampled_from(["a", "bc", "0.5", "10"]))
 
 
 @st.composite
 def fault_spec_mapping(draw) -> dict:
-    # KNOWN_BUG (see test_fault_mapping_with_a_non_string_key_is_a_scenario_error): keys are strings here
-    d = draw(st.dictionaries(st.one_of(st.sampled_from(_KEYS), st.text(max_size=5)), _MAP_VALUE, max_size=6))
+    keys = st.one_of(st.sampled_from(_KEYS), st.text(max_size=5), st.integers(-3, 3), st.none(), st.floats())
+    d = draw(st.dictionaries(keys, _MAP_VALUE, max_size=6))
     if draw(st.booleans()):
         d["type"] = draw(st.one_of(st.sampled_from(KINDS), _MAP_VALUE))
     return d
@@ -438,7 +416,7 @@ def test_fault_spec_of_another_type_is_a_scenario_error(spec):
         parse_fault(spec)
 
 
-# --- regressions: exact inputs that once failed (found by the fuzzing above, now fixed) -------------------------------------------------------------
+# --- regressions: exact inputs that once failed (found by the fuzzing above, now fixed) ----------
 
 def test_huge_integer_for_a_float_parameter_is_a_parameter_error():
     p = decl("wind_source")["v_mean"]
@@ -490,3 +468,16 @@ def test_rated_power_above_rated_apparent_power_is_refused():
     params = {r: {**v, "P_rated": 9.2e6} for r, v in sc.params.items()}
     with pytest.raises(ParameterError, match="P_rated"):
         build_all(dataclasses.replace(sc, params=params))
+
+
+# --- open bugs (exact failing inputs) ----------------------------------------------------------
+
+@pytest.mark.xfail(strict=True, reason="drivetrain.py: K_s = 5e-324 (subnormal, inside the declared (0, 100]) gives "
+                                       "the steady twist T_shaft / K_s = inf, so mech.T_shaft = K_s * inf = inf is "
+                                       "published at t = 0; needs a sensible lower bound on K_s (and H_t, H_g)")
+def test_subnormal_shaft_stiffness_is_refused_or_runs_finite():
+    sc = scenario_with("simplified_2", "drivetrain", {"K_s": 5e-324})
+    try:
+        build_and_step(sc, "drivetrain")
+    except ParameterError:
+        pass

@@ -52,6 +52,9 @@ from dfig_msgs_py.ports import PORTS
 
 STORAGES = ("mcap", "sqlite3")
 STATUS_PERIOD_S = 0.1
+#: also report progress whenever the recorded sim time advanced this much, so that a fast
+#: simulation is not held back by the wall-time status period (the coordinator waits for us)
+STATUS_SIM_NS = 20_000_000
 
 
 # --- the writer side, no ROS ---------------------------------------------------------------------
@@ -216,6 +219,7 @@ class RecorderNode(Node):
             if k in wanted:
                 self._subscribe(topics.topic_name(k), k)
         self.complete = False
+        self._last_status_t = 0
         self.beyond_end = 0
         self.late = 0
         self._status_pub = self.create_publisher(JointState, topics.topic_name("status"), topics.STATUS_QOS)
@@ -266,6 +270,9 @@ class RecorderNode(Node):
                 sink.write(topic, raw, t)
             if is_port and self.end_ns is not None and self._done(entry):
                 self._check_complete()
+            elif is_port and t - self._last_status_t >= STATUS_SIM_NS:
+                self._last_status_t = t
+                self.publish_status()
 
         return callback
 
