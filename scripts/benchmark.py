@@ -61,6 +61,8 @@ SCALING_MODEL = "simplified_2"
 #: 000 Table 2, simulation times of the 20 s case: (full, simplified_1, simplified_2) [s]
 PAPER = {"20 us": (240.0, 60.0, 15.0), "2 us": (23 * 60.0, 7 * 60.0, 120.0), "3 units": (28 * 60.0, 120.0, 24.0)}
 
+#: an in-process run shorter than this (wall s) is repeated within its child, fresh components each time
+MIN_WALL_S = 1.0
 #: (duration, step time) of the case, s
 FULL_CASE = (20.0, 10.0)
 QUICK_CASE = (2.0, 0.5)
@@ -85,27 +87,33 @@ def child_inproc(case: str, duration: float, step_at: float, turbines: int) -> d
     sc = load_scenario(SCENARIO, scenario_overrides(case, duration, step_at))
     # warm-up on a throw-away set: numba compiles or loads its cache, the first calls allocate
     Runner(build_all(sc), sc.rates, record=False).run_until(2 * sc.rates.slow_ns)
-    runners = [Runner(build_all(sc), sc.rates) for _ in range(turbines)]
     startup = time.perf_counter() - t_start
     t_end = to_ns(sc.duration_s)
     t_end -= t_end % sc.rates.control_ns
-    ticks = [r.tick for r in runners]
-    c0, w0 = time.process_time(), time.perf_counter()
-    t = 0
     ctrl = sc.rates.control_ns
-    while t < t_end:
-        for tick in ticks:
-            tick()
-        t += ctrl
-    for r in runners:
-        r.publish_only()
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    wall = cpu = 0.0
+    reps = 0
     step: dict[str, float] = {}
-    for r in runners:
-        for role, s in r.step_time_s.items():
-            step[role] = step.get(role, 0.0) + s
-    return {"sim_s": t_end * 1e-9, "wall_s": wall, "cpu_s": cpu, "startup_s": startup, "step_s": step,
-            "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "ticks": t_end // ctrl}
+    while reps == 0 or wall < MIN_WALL_S:        # short runs are repeated (fresh components) past timer noise
+        runners = [Runner(build_all(sc), sc.rates) for _ in range(turbines)]
+        ticks = [r.tick for r in runners]
+        c0, w0 = time.process_time(), time.perf_counter()
+        t = 0
+        while t < t_end:
+            for tick in ticks:
+                tick()
+            t += ctrl
+        for r in runners:
+            r.publish_only()
+        wall += time.perf_counter() - w0
+        cpu += time.process_time() - c0
+        reps += 1
+        for r in runners:
+            for role, x in r.step_time_s.items():
+                step[role] = step.get(role, 0.0) + x
+    return {"sim_s": reps * t_end * 1e-9, "wall_s": wall, "cpu_s": cpu, "startup_s": startup, "step_s": step,
+            "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "ticks": reps * (t_end // ctrl),
+            "repetitions": reps}
 
 
 def _vm_hwm_kb(pid: int) -> int:
@@ -116,6 +124,19 @@ def _vm_hwm_kb(pid: int) -> int:
     except OSError:
         pass
     return 0
+
+
+def _cpu_s(launch: Any) -> float:
+    """CPU seconds used so far by this process and by the launch's live node processes."""
+    total = time.process_time()
+    tick = os.sysconf("SC_CLK_TCK")
+    for c in launch.children:
+        try:
+            fields = Path(f"/proc/{c.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick       # utime, stime
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
 
 
 def child_graph(case: str, mode: str, duration: float, step_at: float, turbines: int) -> dict[str, Any]:
@@ -151,8 +172,17 @@ def child_graph(case: str, mode: str, duration: float, step_at: float, turbines:
 
         launch.monitor.create_subscription(DiagnosticArray, topics.topic_name("diagnostics"), on_diag,
                                            topics.DIAGNOSTICS_QOS)
-        rc = launch.run()
         co = launch.coordinator
+        cpu_marks: list[float] = []
+        start = co.start
+
+        def start_and_mark() -> None:      # CPU of this process and of the node processes from here on
+            cpu_marks.append(_cpu_s(launch))
+            start()
+
+        co.start = start_and_mark
+        rc = launch.run()
+        cpu_marks.append(_cpu_s(launch))
         startup = (co.wall_start or time.perf_counter()) - t_start
         # the node processes publish /diagnostics at ~1 Hz wall: wait for one from after the end
         if mode == "processes" and rc == 0:
@@ -175,15 +205,13 @@ def child_graph(case: str, mode: str, duration: float, step_at: float, turbines:
                     step[role] = step.get(role, 0.0) + int(d["steps"]) * float(d["step_wall_mean_us"]) * 1e-6
         wall = ((co.wall_end or time.perf_counter()) - co.wall_start) if co.wall_start else float("nan")
         out = {"rc": rc, "failure": launch.failure, "sim_s": co.progress_ns * 1e-9, "wall_s": wall,
-               "startup_s": startup, "step_s": step, "step_source": "nodes" if mode == "composed" else
+               "startup_s": startup, "step_s": step,
+               "cpu_s": cpu_marks[1] - cpu_marks[0] if len(cpu_marks) == 2 else float("nan"), "step_source": "nodes" if mode == "composed" else
                f"/diagnostics of {len(diag)} node(s)", "children_hwm_kb": hwm}
     finally:
         launch.stop()
         rclpy.try_shutdown()
-    own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    out["cpu_s"] = own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
-    out["maxrss_kb"] = own.ru_maxrss + out.get("children_hwm_kb", 0)
+    out["maxrss_kb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss + out.get("children_hwm_kb", 0)
     return out
 
 
@@ -232,7 +260,8 @@ def median_run(runs: list[dict]) -> dict:
         return {"error": runs[-1].get("error", "no run") if runs else "not run", "n": 0}
     speed = statistics.median(r["sim_s"] / r["wall_s"] for r in ok)
     med = {"n": len(ok), "speed": speed, "sim_s": ok[0]["sim_s"],
-           "cpu_speed": statistics.median(r["sim_s"] / r["cpu_s"] for r in ok if r.get("cpu_s")),
+           "cpu_speed": statistics.median(cpu) if (cpu := [r["sim_s"] / r["cpu_s"] for r in ok
+                                                          if math.isfinite(r.get("cpu_s", math.nan)) and r["cpu_s"] > 0]) else None,
            "maxrss_mb": statistics.median(r["maxrss_kb"] for r in ok) / 1024.0,
            "startup_s": statistics.median(r["startup_s"] for r in ok),
            "spread": (min(r["sim_s"] / r["wall_s"] for r in ok), max(r["sim_s"] / r["wall_s"] for r in ok))}
@@ -298,6 +327,8 @@ def cell(res: dict | None, key: str = "speed") -> str:
         return "-"
     if "error" in res and res.get("n", 0) == 0:
         return "failed"
+    if res.get("n", 0) == 0:
+        return "not run"
     return fmt(res.get(key))
 
 
@@ -314,10 +345,10 @@ class Report:
 
     # ---- tables (markdown, which reads well in a terminal too) ----
     def speed_table(self) -> str:
-        rows = ["| model | in-process | (per CPU-s) | ROS composed | ROS processes |", "|---|---|---|---|---|"]
+        rows = ["| model | in-process | ROS composed | ROS processes |", "|---|---|---|---|"]
         for m in MODELS:
-            rows.append(f"| {m} | {cell(self.get('inproc', m))} | {cell(self.get('inproc', m), 'cpu_speed')} | "
-                        f"{cell(self.get('composed', m))} | {cell(self.get('processes', m))} |")
+            rows.append(f"| {m} | " + " | ".join(f"{cell(self.get(mode, m))} ({cell(self.get(mode, m), 'cpu_speed')})"
+                                                for mode in MODES) + " |")
         return "\n".join(rows)
 
     def ratio_table(self) -> str:
@@ -439,7 +470,8 @@ class Report:
             f"Case: 000 wind step 6 -> 10 m/s at {st:g} s, {d:g} s simulated; median of "
             f"{self.args.repeats} run(s), each a fresh process; speeds in simulated s per wall s "
             f"(warm-up and ROS handshake excluded).",
-            "", "### Speed (sim-s / wall-s)", "", self.speed_table(),
+            "", "### Speed: sim-s per wall-s (in brackets: per CPU-s of every process involved)", "",
+            self.speed_table(),
             "", "### Model cost ratios beside 000 Table 2", "", self.ratio_table(),
             "", f"### Turbines ({SCALING_MODEL}; each in its own namespace; in-process: N component sets "
                 f"ticked in one process)", "", self.scaling_table(),
@@ -511,6 +543,9 @@ def main(argv: list[str] | None = None) -> int:
 
     jobs = [(mode, m, 1) for m in MODELS for mode in MODES]
     jobs += [(mode, SCALING_MODEL, n) for n in TURBINES[1:] for mode in MODES]
+    if args.quick and not args.only:
+        # 70 node processes on a small machine: minutes of start-up and ~12 GB; ask for it with --only
+        jobs = [j for j in jobs if not (j[0] == "processes" and j[2] >= 10)]
     if args.only:
         want = [tuple(x.split(":")) for x in args.only]
         jobs = [j for j in jobs if any(j[0] == w[0] and (len(w) < 2 or j[1] == w[1]) and

@@ -218,6 +218,7 @@ class Launch:
         self.failure: str | None = None
         self.exit_code = EXIT_OK
         self.summary: dict[str, Any] = {}
+        self.probe: Any = None      # (set here: a signal may interrupt start() before it gets there)
         self._tmp = tempfile.TemporaryDirectory(prefix="dfig_run_")
         self.log_dir = Path(self.args.log_dir or self._tmp.name)
         self.log_dir.mkdir(parents=True, exist_ok=True)
@@ -472,7 +473,30 @@ def save_npz(path: str, probe: Any) -> None:
     np.savez(path, **arrays)
 
 
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
+    """SIGTERM is handled like Ctrl-C from the very start (exit 130), also while the scenario is
+    validated, before rclpy installs its handlers (which chain to this one)."""
+    import signal
+    import threading
+
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:    # before any node was started (later ones are handled in _main)
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPT
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     configure_environment(args.network, args.domain_id)
     from dfig_plant.core.errors import DfigError

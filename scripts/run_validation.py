@@ -1484,6 +1484,10 @@ SUITE_NOTES = (
     "were solved from the default P_m = 0.9 / T_m = 0.75 pu and started 63 kW below the constant-wind run.",
     "`002_speed_extremes.yaml`: restart 500 ms after the clearance (`delay_after_clearance`, 0.5 s), as in 002 "
     "section IV-B. The default was 200 ms after firing.",
+    "`001_dip_*.yaml`: variant `two_mass_Ds0` (shaft damping D_s = 0) added. 001 Table I gives no shaft damping, "
+    "and the variant shows what the long oscillations 001 reports imply.",
+    "`002_dc_link.yaml`: fault residual 0.3 -> 0.5. With 10 mF the protection then stays just untriggered, as in "
+    "002 Fig. 10. At 0.3 all three variants fired the crowbar.",
 )
 
 #: what differs from the papers for every case, and why (kept in the report)

@@ -436,7 +436,7 @@ def test_bases_follow_the_recorded_scenario_then_the_overrides():
     p = load_scenario(scen).role_params("electrical_plant")
     b = bases_from(custom_data={"dfig.scenario": str(scen), "dfig.overrides": "[]"})
     assert b.S == pytest.approx(p["S_rated"]) and b.V == pytest.approx(math.sqrt(2 / 3) * p["V_rated"])
-    assert bases_from({"S_rated": 2e6}, {"dfig.scenario": str(scen)}).S == 2e6
+    assert bases_from({"S_rated": 4e6}, {"dfig.scenario": str(scen)}).S == 4e6
     assert bases_from(custom_data={"dfig.scenario": "/nonexistent.yaml"}).S == B.S  # moved: defaults (warned)
 
 

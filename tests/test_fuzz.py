@@ -172,20 +172,31 @@ def build_and_step(sc, role: str, periods: int = 4) -> dict:
     return traj
 
 
-@pytest.mark.parametrize("role", ROLES)
-@fuzz_settings(10)
-@given(data=st.data())
-def test_declared_parameter_values_build_and_step_or_are_refused_with_a_documented_error(role, data):
+def check_role_params(role: str, data, max_changed: int) -> None:
     model = data.draw(st.sampled_from(MODELS), label="model")
     if role == "gsc_controller" and model == "simplified_2":
         model = "simplified_1"  # simplified_2 has no grid-side controller
-    values = data.draw(role_params(role), label="params")
+    values = data.draw(role_params(role, max_changed), label="params")
     sc = scenario_with(model, role, values)
     try:
         build_and_step(sc, role)
     except Exception as exc:  # noqa: BLE001 - the point is to classify every exception
         note(f"{type(exc).__name__}: {exc}")
         assert_documented_or_known(exc, values)
+
+
+@pytest.mark.parametrize("role", ROLES)
+@fuzz_settings(10)
+@given(data=st.data())
+def test_declared_parameter_values_build_and_step_or_are_refused_with_a_documented_error(role, data):
+    check_role_params(role, data, max_changed=4)
+
+
+@pytest.mark.parametrize("role", ROLES)
+@fuzz_settings(4)
+@given(data=st.data())
+def test_all_parameters_of_a_role_drawn_at_once_build_and_step_or_are_refused(role, data):
+    check_role_params(role, data, max_changed=len(decl(role)))
 
 
 # --- component inputs from plausible ranges ---------------------------------------------------------

@@ -31,6 +31,13 @@ PERIOD = {"control": 200_000, "mech": 1_000_000, "slow": 10_000_000}
 SLOW_NS = PERIOD["slow"]          # the grant quantum: /clock = m means every port is recorded to >= m - slow
 
 
+def window_ns() -> int:
+    """How far a producer may run ahead of /clock (the coordinator's largest horizon lead)."""
+    from dfig_msgs_py.topics import max_window_ns
+
+    return max_window_ns(PERIOD["control"])
+
+
 # --- the process table ------------------------------------------------------------------------
 
 
@@ -207,7 +214,7 @@ def test_sigkill_of_a_node_process_ends_the_run_naming_it_with_a_readable_bag_an
         t_min = t_kill - 2_000_000_000        # flushed every wall second; realtime: <= 1 sim-s per wall-s
     else:
         t_min = t_kill
-    assert_bag_contiguous_up_to(bag, t_min, t_after + 2 * SLOW_NS)
+    assert_bag_contiguous_up_to(bag, t_min, t_after + window_ns() + SLOW_NS)
 
 
 # --- 2. Ctrl-C / SIGTERM of the launcher at any moment ----------------------------------------------
@@ -245,7 +252,7 @@ def test_signal_to_the_launcher_stops_every_node_and_finalises_the_bag(ros_env, 
     assert "interrupted; every node stopped" in err
     assert_no_process_left(ros_env.domain_id, kids)
     if moment == "running":
-        assert_bag_contiguous_up_to(bag, t_sig, t_after + 2 * SLOW_NS)
+        assert_bag_contiguous_up_to(bag, t_sig, t_after + window_ns() + SLOW_NS)
     elif bag.exists():          # the recorder may have been stopped before it opened the bag
         from rosbags.highlevel import AnyReader
 

@@ -207,26 +207,30 @@ class RecorderNode(Node):
             "dfig.scenario": str(scen), "dfig.overrides": json.dumps(list(ov)),
             "dfig.namespaces": ",".join(self.namespaces), "dfig.log_time": "simulation time (header.stamp)",
             "dfig.end_time_ns": "" if self.end_ns is None else str(self.end_ns)})
-        self.bag_path = str(self.sink.path)
-        # per topic: [key, msgtype, previous stamp, latest stamp, is a port]
-        self.topics: dict[str, list] = {}
-        self._subs = []
-        for ns in self.namespaces:
-            for k in wanted:
-                if k in PORTS or k == "summary":
-                    self._subscribe(topics.topic_name(k, ns), k)
-        for k in ("diagnostics", "clock"):
-            if k in wanted:
-                self._subscribe(topics.topic_name(k), k)
-        self.complete = False
-        self._last_status_t = 0
-        self.beyond_end = 0
-        self.late = 0
-        self._status_pub = self.create_publisher(JointState, topics.topic_name("status"), topics.STATUS_QOS)
-        self._status_msg = JointState()
-        self._srv = self.create_service(Trigger, "~/status", self._on_status)
-        self._flush_timer = self.create_timer(float(flush), self.flush)
-        self._status_timer = self.create_timer(STATUS_PERIOD_S, self.publish_status)
+        try:   # a Ctrl-C / SIGTERM while starting must still leave a finished (empty) bag
+            self.bag_path = str(self.sink.path)
+            # per topic: [key, msgtype, previous stamp, latest stamp, is a port]
+            self.topics: dict[str, list] = {}
+            self._subs = []
+            for ns in self.namespaces:
+                for k in wanted:
+                    if k in PORTS or k == "summary":
+                        self._subscribe(topics.topic_name(k, ns), k)
+            for k in ("diagnostics", "clock"):
+                if k in wanted:
+                    self._subscribe(topics.topic_name(k), k)
+            self.complete = False
+            self._last_status_t = 0
+            self.beyond_end = 0
+            self.late = 0
+            self._status_pub = self.create_publisher(JointState, topics.topic_name("status"), topics.STATUS_QOS)
+            self._status_msg = JointState()
+            self._srv = self.create_service(Trigger, "~/status", self._on_status)
+            self._flush_timer = self.create_timer(float(flush), self.flush)
+            self._status_timer = self.create_timer(STATUS_PERIOD_S, self.publish_status)
+        except BaseException:
+            self.sink.close()
+            raise
 
     def _subscribe(self, topic: str, key: str) -> None:
         self.topics[topic] = [key, topics.TOPICS[key].msg_type, -1, -1, key in PORTS]
@@ -352,11 +356,20 @@ def main(args: Sequence[str] | None = None) -> None:
 
     from dfig_msgs_py.lockstep import spin_until
 
+    import signal
+
+    # A Ctrl-C / SIGTERM while the bag is being opened is held until the node exists, so that the
+    # bag is closed (blocked before rclpy.init: the DDS threads inherit the mask and never take it).
+    stop = {signal.SIGINT, signal.SIGTERM}
+    signal.pthread_sigmask(signal.SIG_BLOCK, stop)
     rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both shut the context down
     node = None
     rc = 0
     try:
-        node = RecorderNode()
+        try:
+            node = RecorderNode()
+        finally:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, stop)
         executor = EventsExecutor()
         executor.add_node(node)
         spin_until(executor)   # time-sliced: an untimed EventsExecutor.spin() misses services and signals
