@@ -230,10 +230,8 @@ def test_nan_on_a_port_is_caught_at_publication_naming_producer_port_field_and_t
         assert np.isfinite(s.values).all()
 
 
-SWALLOWED = {
-    ("pitch", "beta", "simplified_1"): "aerodynamics.py _cp_generic/_cp_slootweg: 'b = beta if beta > 0.0 else 0.0' "
-                                       "turns a NaN pitch into 0 deg, so the drivetrain runs on with finite torque",
-}
+SWALLOWED: dict = {}  # consumers that once let a NaN through (aerodynamics: a NaN pitch read as 0 deg); fixed
+
 
 
 @pytest.mark.parametrize("port,field,model", [

@@ -134,9 +134,12 @@ def decl(role: str) -> dict[str, Param]:
 
 
 @st.composite
-def role_params(draw, role: str, max_changed: int = 4) -> dict:
-    """A few of ``role``'s parameters changed to values from their declared ranges."""
-    names = draw(st.lists(st.sampled_from(sorted(decl(role))), min_size=1, max_size=max_changed, unique=True))
+def role_params(draw, role: str, max_changed: int | None = 4) -> dict:
+    """Up to ``max_changed`` of ``role``'s parameters (all with None) set to values from their declared ranges."""
+    if max_changed is None:
+        names = sorted(decl(role))
+    else:
+        names = draw(st.lists(st.sampled_from(sorted(decl(role))), min_size=1, max_size=max_changed, unique=True))
     return {n: draw(value_strategy(decl(role)[n]), label=f"{role}.{n}") for n in names}
 
 
@@ -172,7 +175,7 @@ def build_and_step(sc, role: str, periods: int = 4) -> dict:
     return traj
 
 
-def check_role_params(role: str, data, max_changed: int) -> None:
+def check_role_params(role: str, data, max_changed: int | None) -> None:
     model = data.draw(st.sampled_from(MODELS), label="model")
     if role == "gsc_controller" and model == "simplified_2":
         model = "simplified_1"  # simplified_2 has no grid-side controller
@@ -196,7 +199,7 @@ def test_declared_parameter_values_build_and_step_or_are_refused_with_a_document
 @fuzz_settings(4)
 @given(data=st.data())
 def test_all_parameters_of_a_role_drawn_at_once_build_and_step_or_are_refused(role, data):
-    check_role_params(role, data, max_changed=len(decl(role)))
+    check_role_params(role, data, max_changed=None)
 
 
 # --- component inputs from plausible ranges ---------------------------------------------------------
@@ -481,11 +484,8 @@ def test_rated_power_above_rated_apparent_power_is_refused():
         build_all(dataclasses.replace(sc, params=params))
 
 
-# --- open bugs (exact failing inputs) ----------------------------------------------------------
+# --- once-open bugs (exact failing inputs; fixed: K_s, H_t, H_g have lower bounds) ----------------------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason="drivetrain.py: K_s = 5e-324 (subnormal, inside the declared (0, 100]) gives "
-                                       "the steady twist T_shaft / K_s = inf, so mech.T_shaft = K_s * inf = inf is "
-                                       "published at t = 0; needs a sensible lower bound on K_s (and H_t, H_g)")
 def test_subnormal_shaft_stiffness_is_refused_or_runs_finite():
     sc = scenario_with("simplified_2", "drivetrain", {"K_s": 5e-324})
     try:

@@ -225,17 +225,34 @@ def test_sigkill_of_a_node_process_ends_the_run_naming_it_with_a_readable_bag_an
     (signal.SIGINT, "handshake"),
     pytest.param(signal.SIGINT, "running", marks=pytest.mark.slow),
     pytest.param(signal.SIGTERM, "handshake", marks=pytest.mark.slow),
+    (signal.SIGTERM, "bag-opening"),
+    pytest.param(signal.SIGINT, "early", marks=pytest.mark.slow),
+    pytest.param(signal.SIGTERM, "early", marks=pytest.mark.slow),
     pytest.param(signal.SIGTERM, "starting", marks=pytest.mark.slow),
-], ids=["SIGTERM-running", "SIGINT-handshake", "SIGINT-running", "SIGTERM-handshake", "SIGTERM-starting"])
+], ids=["SIGTERM-running", "SIGINT-handshake", "SIGINT-running", "SIGTERM-handshake", "SIGTERM-bag-opening",
+        "SIGINT-early", "SIGTERM-early", "SIGTERM-starting"])
 def test_signal_to_the_launcher_stops_every_node_and_finalises_the_bag(ros_env, ros_context, tmp_path, sig, moment):
-    """``starting``: as soon as the first node process exists; ``handshake``: a random moment in the
-    first second after every node process exists; ``running``: a random moment after /clock > 0.3 s."""
+    """``early``: a random moment in the launcher's first second (validating the scenario, before
+    rclpy is up); ``starting``: as soon as the first node process exists; ``bag-opening``: as soon
+    as the recorder has created the bag directory (it is still opening the writer); ``handshake``:
+    a random moment in the first second after every node process exists; ``running``: a random
+    moment after /clock > 0.3 s."""
     rng = random.Random(f"{sig}-{moment}")
     bag = tmp_path / "bag"
     launcher = start_long_run(ros_env, tmp_path, bag)
     watch = ClockWatch(ros_context)
     try:
-        kids = wait_children(launcher, 1 if moment == "starting" else len(ROLES7) + 1)
+        if moment == "early":
+            time.sleep(rng.uniform(0.1, 1.0))
+            kids = []
+        elif moment == "bag-opening":
+            deadline = time.monotonic() + 120
+            while not bag.exists():
+                assert launcher.poll() is None and time.monotonic() < deadline, "the recorder made no bag"
+                time.sleep(0.002)
+            kids = []
+        else:
+            kids = wait_children(launcher, 1 if moment == "starting" else len(ROLES7) + 1)
         if moment == "handshake":
             time.sleep(rng.uniform(0.0, 1.0))
         t_sig = watch.wait(300_000_000, launcher) if moment == "running" else 0
@@ -249,7 +266,7 @@ def test_signal_to_the_launcher_stops_every_node_and_finalises_the_bag(ros_env, 
     finally:
         watch.close()
     assert launcher.returncode == 130, err[-3000:]
-    assert "interrupted; every node stopped" in err
+    assert "interrupted" in err and "Traceback" not in err, err[-3000:]
     assert_no_process_left(ros_env.domain_id, kids)
     if moment == "running":
         assert_bag_contiguous_up_to(bag, t_sig, t_after + window_ns() + SLOW_NS)

@@ -79,7 +79,7 @@ PARAMS: tuple[Param, ...] = merge_decls(RATINGS, AERO_PARAMS)
 
 def _cp_generic(lam: float, beta: float, c: tuple[float, ...]) -> float:
     c1, c2, c3, c4, c5, c6 = c
-    b = beta if beta > 0.0 else 0.0
+    b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
     den = lam + 0.08 * b
     if den <= 0.0:
         return 0.0
@@ -87,11 +87,11 @@ def _cp_generic(lam: float, beta: float, c: tuple[float, ...]) -> float:
     if x <= 0.0:
         return 0.0
     cp = c1 * (c2 * x - c3 * b - c4) * math.exp(-c5 * x) + c6 * lam
-    return cp if cp > 0.0 else 0.0
+    return 0.0 if cp < 0.0 else cp  # NaN passes through
 
 
 def _cp_slootweg(lam: float, beta: float) -> float:
-    b = beta if beta > 0.0 else 0.0
+    b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
     den = lam - 0.02 * b
     if den <= 0.0:
         return 0.0
@@ -99,7 +99,7 @@ def _cp_slootweg(lam: float, beta: float) -> float:
     if x <= 0.0:
         return 0.0
     cp = 0.73 * (151.0 * x - 0.58 * b - 0.002 * b ** 2.14 - 13.2) * math.exp(-18.4 * x)
-    return cp if cp > 0.0 else 0.0
+    return 0.0 if cp < 0.0 else cp  # NaN passes through
 
 
 class _CpTable:
@@ -138,7 +138,7 @@ class _CpTable:
         r0, r1 = self.rows[i], self.rows[i + 1]
         cp = ((1.0 - a) * ((1.0 - b) * r0[j] + b * r0[j + 1])
               + a * ((1.0 - b) * r1[j] + b * r1[j + 1]))
-        return cp if cp > 0.0 else 0.0
+        return 0.0 if cp < 0.0 else cp  # NaN passes through
 
 
 class AeroRotor:
@@ -242,7 +242,7 @@ def _fast_functions(rotor: AeroRotor):
         exp = math.exp
 
         def cpf(lam: float, beta: float) -> float:   # _cp_generic, inlined coefficients
-            b = beta if beta > 0.0 else 0.0
+            b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
             den = lam + 0.08 * b
             if den <= 0.0:
                 return 0.0
@@ -250,7 +250,7 @@ def _fast_functions(rotor: AeroRotor):
             if x <= 0.0:
                 return 0.0
             cp = c1 * (c2 * x - c3 * b - c4) * exp(-c5 * x) + c6 * lam
-            return cp if cp > 0.0 else 0.0
+            return 0.0 if cp < 0.0 else cp  # NaN passes through
 
     def torque(v: float, w_t: float, beta: float) -> float:
         if v <= 0.0:

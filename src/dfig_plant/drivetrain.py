@@ -65,12 +65,12 @@ TORQUE_MODES = ("aero", "constant_torque", "constant_power")
 
 DRIVETRAIN_PARAMS: tuple[Param, ...] = (
     Param("shaft", "two_mass", "-", "shaft model", choices=SHAFTS, source="000 eqs. 2-3; 001 eqs. 1-2"),
-    Param("H_t", 4.32, "s", "turbine (hub + blades) inertia constant", low=0.0, high=50.0, low_open=True,
+    Param("H_t", 4.32, "s", "turbine (hub + blades) inertia constant", low=0.01, high=50.0,
           source="MathWorks DFIG example (001 Table I: 4.54 s for its 3 MW unit)"),
-    Param("H_g", 0.685, "s", "generator rotor inertia constant", low=0.0, high=20.0, low_open=True,
+    Param("H_g", 0.685, "s", "generator rotor inertia constant", low=0.01, high=20.0,
           source="MathWorks DFIG example (001 Table I: 0.5 s)"),
-    Param("K_s", 0.444, "pu/el.rad", "shaft stiffness (pu torque per electrical radian of twist)", low=0.0,
-          high=100.0, low_open=True,
+    Param("K_s", 0.444, "pu/el.rad", "shaft stiffness (pu torque per electrical radian of twist)", low=0.01,
+          high=100.0,
           source="MathWorks 1.11 pu/rad at w0 125.66 rad/s -> 1.11*125.66/314.16 (same 1.73 Hz mode); "
                  "001 Table I 0.3; 002 2.1 / 0.3"),
     Param("D_s", 1.5, "pu", "shaft mutual damping (pu torque per pu speed difference)", low=0.0, high=100.0,

@@ -35,6 +35,7 @@ Run alone: ``python -m dfig_plant.nodes.recorder --ros-args -p output:=out/bag -
 from __future__ import annotations
 
 import json
+import shutil
 import sys
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -102,7 +103,11 @@ class BagSink:
         self.writer = Writer(self.path, version=Writer.VERSION_LATEST, storage_plugin=plugin)
         for k, v in (custom or {}).items():
             self.writer.set_custom_data(str(k), str(v))
-        self.writer.open()
+        try:
+            self.writer.open()
+        except BaseException:   # e.g. Ctrl-C while opening: leave no half-made bag (the path was free)
+            shutil.rmtree(self.path, ignore_errors=True)
+            raise
         self.connections: dict[str, Any] = {}
         self.counts: dict[str, int] = {}
         self.closed = False
@@ -356,20 +361,11 @@ def main(args: Sequence[str] | None = None) -> None:
 
     from dfig_msgs_py.lockstep import spin_until
 
-    import signal
-
-    # A Ctrl-C / SIGTERM while the bag is being opened is held until the node exists, so that the
-    # bag is closed (blocked before rclpy.init: the DDS threads inherit the mask and never take it).
-    stop = {signal.SIGINT, signal.SIGTERM}
-    signal.pthread_sigmask(signal.SIG_BLOCK, stop)
     rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both shut the context down
     node = None
     rc = 0
     try:
-        try:
-            node = RecorderNode()
-        finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, stop)
+        node = RecorderNode()
         executor = EventsExecutor()
         executor.add_node(node)
         spin_until(executor)   # time-sliced: an untimed EventsExecutor.spin() misses services and signals
