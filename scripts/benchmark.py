@@ -348,22 +348,23 @@ class Report:
         rows = ["| model | in-process | ROS composed | ROS processes |", "|---|---|---|---|"]
         for m in MODELS:
             rows.append(f"| {m} | " + " | ".join(f"{cell(self.get(mode, m))} ({cell(self.get(mode, m), 'cpu_speed')})"
-                                                for mode in MODES) + " |")
+                                                + (f" best {fmt(r['spread'][1])}" if (r := self.get(mode, m)) and r.get("n", 0) > 1
+                                                   else "") for mode in MODES) + " |")
         return "\n".join(rows)
 
     def ratio_table(self) -> str:
-        rows = ["| step | way | full : simplified_1 : simplified_2 (cost per sim-s) | 000 Table 2 |",
+        rows = ["| step | way | full : simplified_1 : simplified_2, cost per sim-s: wall (CPU) | 000 Table 2 |",
                 "|---|---|---|---|"]
         for label, full in (("20 us", "full"), ("2 us", "full_2us")):
             p = PAPER[label]
             paper = f"{p[0] / p[2]:.3g} : {p[1] / p[2]:.3g} : 1 ({p[0] / 60:.3g} min / {p[1] / 60:.3g} min / {p[2]:.0f} s)"
             for mode in MODES:
-                s = [self.speed(mode, m) for m in (full, "simplified_1", "simplified_2")]
-                if all(s):
-                    got = f"{s[2] / s[0]:.3g} : {s[2] / s[1]:.3g} : 1"
-                else:
-                    got = "-"
-                rows.append(f"| {label} | {mode} | {got} | {paper} |")
+                got = []
+                for key in ("speed", "cpu_speed"):
+                    s = [(r.get(key) if (r := self.get(mode, m)) and r.get("n") else None)
+                         for m in (full, "simplified_1", "simplified_2")]
+                    got.append(f"{s[2] / s[0]:.3g} : {s[2] / s[1]:.3g} : 1" if all(s) else "-")
+                rows.append(f"| {label} | {mode} | {got[0]} ({got[1]}) | {paper} |")
         return "\n".join(rows)
 
     def scaling_table(self) -> str:
@@ -373,7 +374,8 @@ class Report:
         for mode in MODES:
             s = {n: self.speed(mode, SCALING_MODEL, n) for n in TURBINES}
             ratios = [fmt(s[1] / s[n]) if s[1] and s[n] else "-" for n in TURBINES[1:]]
-            rows.append(f"| {mode} | " + " | ".join(cell(self.get(mode, SCALING_MODEL, n)) for n in TURBINES)
+            rows.append(f"| {mode} | " + " | ".join(cell(self.get(mode, SCALING_MODEL, n)) if self.get(mode, SCALING_MODEL, n)
+                                                  else "not run" for n in TURBINES)
                         + " | " + " | ".join(ratios) + " |")
         return "\n".join(rows)
 
@@ -418,42 +420,47 @@ class Report:
         return "\n".join(rows)
 
     def targets(self) -> list[tuple[str, str, str]]:
+        """(target, measured "wall (CPU)", status by wall / by CPU)."""
+
+        def get(mode, model, n=1, key="speed"):
+            res = self.get(mode, model, n)
+            return res.get(key) if res and res.get("n") else None
+
         def ratio(a, b):
             return a / b if a and b else None
 
-        def status(value, limit, above=True):
-            if value is None:
-                return "not measured"
-            return "reached" if (value >= limit if above else value < limit) else "NOT reached"
+        def judge(values, limit, above=True):
+            return " / ".join("-" if v is None else ("reached" if (v >= limit if above else v < limit)
+                                                     else "NOT reached") for v in values)
 
-        s = self.speed
+        def row(label, f, limit, above=True, unit="x"):
+            wall, cpu = f("speed"), f("cpu_speed")
+            return label, f"{fmt(wall)}{unit} ({fmt(cpu)}{unit})", judge((wall, cpu), limit, above)
+
         items = []
-        v = s("inproc", "full")
-        items.append(("full at 20 us >= 1x real time in-process", fmt(v) + "x", status(v, 1.0)))
-        v = s("composed", "full")
-        items.append(("full at 20 us >= 0.3x through the composed graph", fmt(v) + "x", status(v, 0.3)))
-        v = s("inproc", "full_2us")
-        items.append(("full at 2 us >= 0.2x in-process", fmt(v) + "x", status(v, 0.2)))
-        v = s("inproc", "simplified_2")
-        items.append(("simplified_2 >= 100x real time in-process", fmt(v) + "x", status(v, 100.0)))
-        v = max(filter(None, (s("composed", "simplified_2"), s("processes", "simplified_2"))), default=None)
-        items.append(("simplified_2 >= 5x through the graph (best of composed / processes)", fmt(v) + "x",
-                      status(v, 5.0)))
+        for label, mode, model, limit in (
+                ("full at 20 us >= 1x real time in-process", "inproc", "full", 1.0),
+                ("full at 20 us >= 0.3x through the composed graph", "composed", "full", 0.3),
+                ("full at 2 us >= 0.2x in-process", "inproc", "full_2us", 0.2),
+                ("simplified_2 >= 100x real time in-process", "inproc", "simplified_2", 100.0),
+                ("simplified_2 >= 5x through the composed graph", "composed", "simplified_2", 5.0),
+                ("simplified_2 >= 5x through the graph, one process per node", "processes", "simplified_2", 5.0)):
+            items.append(row(label, lambda k, mode=mode, model=model: get(mode, model, key=k), limit))
         for mode in MODES:
-            v = ratio(s(mode, "simplified_1"), s(mode, "full"))
-            items.append((f"full / simplified_1 cost >= 4 ({mode})", fmt(v), status(v, 4.0)))
-            v = ratio(s(mode, "simplified_2"), s(mode, "full"))
-            items.append((f"full / simplified_2 cost >= 16 ({mode})", fmt(v), status(v, 16.0)))
-        v = ratio(s("inproc", SCALING_MODEL, 1), s("inproc", SCALING_MODEL, 3))
-        items.append((f"three turbines < 2x one turbine in-process ({SCALING_MODEL})", fmt(v) + "x",
-                      status(v, 2.0, above=False)))
-        v = max(filter(None, (s("composed", SCALING_MODEL, 10), s("processes", SCALING_MODEL, 10))), default=None)
-        items.append(("ten simplified_2 turbines faster than real time through the graph (best way)",
-                      fmt(v) + "x", status(v, 1.0)))
+            for slow, lim in (("simplified_1", 4.0), ("simplified_2", 16.0)):
+                items.append(row(f"full / {slow} cost >= {lim:g} ({mode})",
+                                 lambda k, mode=mode, slow=slow: ratio(get(mode, slow, key=k), get(mode, "full", key=k)),
+                                 lim, unit=""))
+        items.append(row(f"three turbines < 2x one turbine in-process ({SCALING_MODEL})",
+                         lambda k: ratio(get("inproc", SCALING_MODEL, 1, k), get("inproc", SCALING_MODEL, 3, k)),
+                         2.0, above=False))
+        for mode in ("composed", "processes"):
+            items.append(row(f"ten {SCALING_MODEL} turbines faster than real time through the graph ({mode})",
+                             lambda k, mode=mode: get(mode, SCALING_MODEL, 10, k), 1.0))
         return items
 
     def target_table(self) -> str:
-        rows = ["| target | measured | |", "|---|---|---|"]
+        rows = ["| target | measured: wall (CPU) | by wall / by CPU |", "|---|---|---|"]
         rows += [f"| {a} | {b} | {c} |" for a, b, c in self.targets()]
         return "\n".join(rows)
 
@@ -470,7 +477,8 @@ class Report:
             f"Case: 000 wind step 6 -> 10 m/s at {st:g} s, {d:g} s simulated; median of "
             f"{self.args.repeats} run(s), each a fresh process; speeds in simulated s per wall s "
             f"(warm-up and ROS handshake excluded).",
-            "", "### Speed: sim-s per wall-s (in brackets: per CPU-s of every process involved)", "",
+            "", "### Speed: sim-s per wall-s, median (in brackets: per CPU-s of every process involved; best: the "
+                "fastest run, the nearest to an idle machine)", "",
             self.speed_table(),
             "", "### Model cost ratios beside 000 Table 2", "", self.ratio_table(),
             "", f"### Turbines ({SCALING_MODEL}; each in its own namespace; in-process: N component sets "
@@ -535,11 +543,13 @@ def main(argv: list[str] | None = None) -> int:
                    help="run a subset, e.g. inproc composed:simplified_2 processes:simplified_2:10")
     p.add_argument("--json", metavar="FILE", help="also save every run's raw result")
     p.add_argument("--timeout", type=float, default=900.0, help="per run, wall s (default 900)")
+    p.add_argument("--from-json", metavar="FILE", help="no runs: tabulate the raw results saved by --json")
     args = p.parse_args(argv)
     args.repeats = args.repeats or (1 if args.quick else 3)
     case = QUICK_CASE if args.quick else FULL_CASE
     info = machine_info()
-    print("machine: " + "; ".join(f"{k} {v}" for k, v in info.items()), flush=True)
+    if not args.from_json:
+        print("machine: " + "; ".join(f"{k} {v}" for k, v in info.items()), flush=True)
 
     jobs = [(mode, m, 1) for m in MODELS for mode in MODES]
     jobs += [(mode, SCALING_MODEL, n) for n in TURBINES[1:] for mode in MODES]
@@ -552,6 +562,17 @@ def main(argv: list[str] | None = None) -> int:
                                        (len(w) < 3 or j[2] == int(w[2])) for w in want)]
     raw: dict[str, list[dict]] = {}
     results: dict[tuple[str, str, int], dict] = {}
+    meta: dict[str, Any] = {}
+    if args.from_json:
+        saved = json.loads(Path(args.from_json).read_text())
+        meta = saved.pop("_meta", {})
+        info = meta.get("machine") or info
+        args.repeats = meta.get("repeats", args.repeats)
+        case = tuple(meta.get("case", case))
+        for key, runs in saved.items():
+            mode, m, n = key.split(":")
+            results[(mode, m, int(n))] = median_run(runs)
+        jobs = []
     for mode, m, n in jobs:
         runs = []
         for k in range(args.repeats):
@@ -566,9 +587,19 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(report.text())
     if args.json:
+        raw["_meta"] = {"machine": info, "repeats": args.repeats, "case": list(case), "argv": argv}
         Path(args.json).write_text(json.dumps(raw, indent=1))
     if args.write_doc:
-        write_doc(report, "scripts/benchmark.py " + " ".join(argv))
+        command = meta.get("argv", argv) if args.from_json else argv
+        shown, skip = [], False
+        for a in command:            # the command that made the numbers, without the bookkeeping options
+            if skip:
+                skip = False
+            elif a in ("--json", "--from-json"):
+                skip = True
+            else:
+                shown.append(a)
+        write_doc(report, "scripts/benchmark.py " + " ".join(shown))
         print(f"\nwrote {DOC}")
     return 0
 

@@ -3,17 +3,20 @@
 
     run_validation.py [--quick] [--only PATTERN ...] [--out out/validation] [--in-process]
                       [--reuse] [--report FILE] [--figures DIR] [--mode composed|processes]
-                      [--domain-id N] [--list]
+                      [--domain-id N] [--compare-with SUMMARY.json] [--list]
 
 Runs every scenario of ``config/scenarios/`` (except ``default.yaml``) once per model of its
 ``scenario.models`` and variant of its ``scenario.variants`` - through the ROS 2 node graph by
 default (``scripts/run_scenario.py --bag`` in a subprocess per run: the coordinator and the nodes
 composed in one process, or one process per node with ``--mode processes``, and the bag recorder),
 or with ``--in-process`` in this process through :func:`dfig_plant.runner.run` (the same lockstep
-schedule, bit-identical samples, several times faster). Then it analyses every run (:mod:`dfig_plant.analysis`), overlays the runs
-of a case in one figure (``docs/figures/validation/<case>.png``), tabulates their differences
-(:func:`dfig_plant.analysis.report.compare`, 000 Table 1 style) and writes the report: per case
-the paper's figure or number, ours, the difference, and a comment on why they differ.
+schedule, bit-identical samples, several times faster). Then it analyses every run
+(:mod:`dfig_plant.analysis`), overlays the runs of a case in one figure
+(``docs/figures/validation/<case>.png``), tabulates their differences
+(:func:`dfig_plant.analysis.report.compare`, 000 Table 1 style) and writes the report: per case the
+paper's figure or number, ours, the difference, and a comment on why they differ. Graph runs take
+a ROS domain id from the test suite's pool (100-199) with its lock files, so they never share a
+domain with concurrent tests.
 
 The paper values and the comments are data in this file (:data:`CASES`), so regenerating the
 report keeps them; the numbers next to them are measured on every run.
@@ -24,6 +27,8 @@ report keeps them; the numbers next to them are measured on every run.
 * ``--report`` / ``--figures``: where the report and its figures go. Default ``docs/validation.md``
   and ``docs/figures/validation/`` for a complete run; ``OUT/validation.md`` and ``OUT/figures/``
   with ``--quick`` or ``--only`` (a partial run does not overwrite the committed report).
+* ``--compare-with SUMMARY.json``: say in the report which table entries differ from another run of the
+  suite (e.g. ``OUT/summary.json`` of an ``--in-process`` run).
 * ``--list``: print the runs that would be made and exit.
 
 Run data: ``OUT/runs/<case>__<model>[__<variant>]/`` holds ``bag/`` (graph) or ``traj.npz``
@@ -42,6 +47,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -209,6 +215,37 @@ def load_run(job: Job, d: Path):
         ports = sorted({k.split("/")[0] for k in z.files})
         series = {p: Series(z[f"{p}/t_ns"].astype(np.int64), PORTS[p].field_names, z[f"{p}/values"]) for p in ports}
     return Run("wt1", series, source=str(npz)), bases, "in-process"
+
+
+#: ROS domain ids the test suite hands out with lock files (tests/conftest.py); taking ours from the same
+#: pool, with the same lock protocol, keeps our graphs and concurrent test graphs apart
+DOMAINS = range(100, 200)
+DOMAIN_LOCKS = Path(tempfile.gettempdir()) / "dfig_ros_domains"
+
+
+def claim_domain(wanted: int | None = None) -> tuple[int, Any]:
+    """A ROS domain id and the open lock file that reserves it (held until closed or the process exits).
+
+    ``wanted``: that id (locked if it is in the shared pool; refused if another holder has it);
+    otherwise the first free id of :data:`DOMAINS` from a pid-dependent start.
+    """
+    import fcntl
+
+    DOMAIN_LOCKS.mkdir(exist_ok=True)
+    cands = [wanted] if wanted is not None else [DOMAINS[(os.getpid() * 7 + k) % len(DOMAINS)]
+                                                 for k in range(len(DOMAINS))]
+    for d in cands:
+        f = open(DOMAIN_LOCKS / f"{d}.lock", "w")
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            continue
+        return d, f
+    if wanted is not None:
+        raise RuntimeError(f"ROS domain {wanted} is in use (lock {DOMAIN_LOCKS}/{wanted}.lock); choose another "
+                           "--domain-id or leave it out to get a free one")
+    raise RuntimeError(f"no free ROS domain id in {DOMAINS.start}..{DOMAINS.stop - 1} (locks in {DOMAIN_LOCKS})")
 
 
 def execute(jobs: Sequence[Job], out: Path, in_process: bool, reuse: bool, domain_id: int,
@@ -1591,14 +1628,35 @@ def _md(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
+def cross_check(mine: Mapping[str, Any], other: Mapping[str, Any], other_name: str) -> str:
+    """A paragraph comparing the 'ours' entries of two summaries (this run and ``other``)."""
+    same, diff = 0, []
+    for case, c in mine["cases"].items():
+        oc = other.get("cases", {}).get(case, {}).get("rows", {})
+        for key, row in c["rows"].items():
+            o = oc.get(key)
+            if o is None:
+                continue
+            if o["ours"] == row["ours"]:
+                same += 1
+            else:
+                diff.append(f"{case} `{key}`: {row['ours']} vs {o['ours']}")
+    srcs = sorted({r["source"] for r in other.get("runs", {}).values() if r.get("source")})
+    text = (f"**Cross-check** against {other_name} ({', '.join(srcs) or 'unknown'} runs): {same} of "
+            f"{same + len(diff)} table entries are identical as printed")
+    return text + (". Differing: " + "; ".join(diff) + "." if diff else ".")
+
+
 def write_report(path: Path, figdir: Path, cases: Mapping[str, tuple[Ctx, list[Row], str]],
                  results: Sequence[RunResult], skipped: Sequence[Job], how: str, wall_s: float,
-                 command: str) -> None:
+                 command: str, check: str = "") -> None:
     rel = os.path.relpath(figdir, path.parent)
     L = [DOC_HEADER]
     L.append(f"This report: `{command}`. Runs {how}, {len(results)} runs, {wall_s / 60:.1f} min wall time "
              f"on 2 shared cores{'; ' + str(len(skipped)) + ' runs left out (--quick)' if skipped else ''}"
              f"{'; FAILED: ' + ', '.join(r.job.run_id for r in results if not r.ok) if any(not r.ok for r in results) else ''}.\n")
+    if check:
+        L.append(check + "\n")
     L.append("## Key numbers\n")
     L.append("| case | quantity | paper | ours | difference |\n|---|---|---|---|---|")
     for case, key in KEY_ROWS:
@@ -1676,7 +1734,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--figures", help="figure folder (default docs/figures/validation, OUT/figures when partial)")
     p.add_argument("--mode", choices=("composed", "processes"), default="composed",
                    help="graph runs: all nodes in one process (default) or one process per node")
-    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph runs (default: 100 + pid %% 25)")
+    p.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID of the graph runs (default: a free one of 100-199, "
+                   "reserved with the test suite's lock files)")
+    p.add_argument("--compare-with", metavar="SUMMARY.json",
+                   help="summary.json of another run of the suite (e.g. --in-process): the report says which "
+                   "table entries differ")
     p.add_argument("--list", action="store_true", help="list the runs and exit")
     a = p.parse_args(argv)
     if a.domain_id is not None and not 0 <= a.domain_id <= 232:
@@ -1701,11 +1763,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     partial = bool(args.quick or args.only)
     report = Path(args.report) if args.report else (out / "validation.md" if partial else DOCS / "validation.md")
     figdir = Path(args.figures) if args.figures else (out / "figures" if partial else DOCS / "figures" / "validation")
-    # 100..124: clear of the ranges the test suite draws from (tests/test_fault_service.py 130-229,
-    # tests/test_validation.py 10-92)
-    domain = args.domain_id if args.domain_id is not None else 100 + os.getpid() % 25
+    try:
+        domain, lock = (0, None) if args.in_process else claim_domain(args.domain_id)
+    except RuntimeError as exc:
+        print(f"run_validation: {exc}", file=sys.stderr)
+        return 2
     t0 = time.monotonic()
-    results = execute(jobs, out, args.in_process, args.reuse, domain, args.mode)
+    try:
+        results = execute(jobs, out, args.in_process, args.reuse, domain, args.mode)
+    finally:
+        if lock is not None:
+            lock.close()
     print("analysing the cases ...", file=sys.stderr, flush=True)
     by_case: dict[str, list[RunResult]] = {}
     for r in results:
@@ -1726,10 +1794,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.reuse:
         how += ", analysed from the stored runs (--reuse)"
     cmd = "scripts/run_validation.py" + "".join(f" {a}" for a in (argv if argv is not None else sys.argv[1:]))
+    summary = summary_json(cases, results)
+    check = ""
+    if args.compare_with:
+        try:
+            check = cross_check(summary, json.loads(Path(args.compare_with).read_text()), f"`{args.compare_with}`")
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"run_validation: --compare-with {args.compare_with}: {exc}", file=sys.stderr)
     write_report(report, figdir, cases, results, skipped, how, sum(r.wall_s for r in results if math.isfinite(r.wall_s))
-                 or wall, cmd)
+                 or wall, cmd, check)
     (out / "summary.json").parent.mkdir(parents=True, exist_ok=True)
-    (out / "summary.json").write_text(json.dumps(summary_json(cases, results), indent=1, allow_nan=False) + "\n")
+    (out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False) + "\n")
     print(f"report: {report}\nfigures: {figdir}\nsummary: {out / 'summary.json'}\n"
           f"{sum(r.ok for r in results)}/{len(results)} runs ok, {wall / 60:.1f} min", file=sys.stderr)
     return 0 if all(r.ok for r in results) else 1

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
-import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -197,20 +197,28 @@ def test_every_scenario_of_the_suite_has_an_analysis_and_case_text():
 
 @pytest.mark.ros
 def test_every_model_runs_through_the_ros_graph_and_its_bag_equals_the_in_process_run(tmp_path):
-    """run_scenario.py --bag for full, simplified_1 and simplified_2 (001 40 % dip, 0.25 s, in parallel):
-    exit 0, every port recorded at its rate, the dip recorded, and the samples bit-identical to the
-    in-process runner (the same lockstep schedule)."""
+    """run_scenario.py --bag for full, simplified_1 and simplified_2 (001 40 % dip, 0.25 s, in parallel, each
+    in a ROS domain reserved like tests/conftest.py's): exit 0, every port recorded at its rate, the dip
+    recorded, and the samples bit-identical to the in-process runner (the same lockstep schedule)."""
     from dfig_plant.analysis.runs import read_bag
 
     scen = ROOT / "config" / "scenarios" / "001_dip_40pct_w12.yaml"
     models = ("full", "simplified_1", "simplified_2")
-    base = 10 + (os.getpid() * 3) % 80   # 10..92: clear of test_fault_service (130-229) and run_validation (100-124)
+    claims = [V.claim_domain() for _ in models]     # the suite's lock files: no other test shares a domain
     procs = {}
-    for i, m in enumerate(models):
-        cmd = [sys.executable, str(ROOT / "scripts" / "run_scenario.py"), str(scen), "--model", m,
-               "--duration", "0.25", "--bag", str(tmp_path / m), "--domain-id", str(base + i), "--quiet"]
-        procs[m] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    outs = {m: p.communicate(timeout=300) for m, p in procs.items()}
+    try:
+        for m, (domain, _) in zip(models, claims):
+            cmd = [sys.executable, str(ROOT / "scripts" / "run_scenario.py"), str(scen), "--model", m,
+                   "--duration", "0.25", "--bag", str(tmp_path / m), "--domain-id", str(domain), "--quiet"]
+            procs[m] = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        outs = {m: p.communicate(timeout=300) for m, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                p.wait(timeout=30)
+        for _, lock in claims:
+            lock.close()
     for m, p in procs.items():
         assert p.returncode == 0, (m, outs[m][1][-2000:])
     for m in models:
