@@ -43,7 +43,9 @@ PORT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=PORT_DEPTH, reliabi
 #: the horizon is latched: a node that (re)joins gets the current grant at once
 HORIZON_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
-STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200, reliability=ReliabilityPolicy.RELIABLE,
+#: deep enough that the coordinator never drops progress reports inside one horizon window, even with
+#: tens of nodes (at depth 200, 18+ nodes overflowed it and every window stalled until the 1 s heartbeat)
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=5000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 #: as rclpy's TimeSource subscribes to /clock
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
