@@ -113,3 +113,16 @@ def test_constant_wind_closed_loop_does_not_drift():
             for f in fields:
                 x = traj[port][f]
                 assert np.abs(x - x[0]).max() < 1e-4, (model, extra, port, f, np.abs(x - x[0]).max())
+
+
+def test_full_switching_model_closed_loop_holds_its_operating_point():
+    """The switching model starts in steady state too: its control-instant samples carry PWM ripple
+    (~1e-4 pu), but the mean over the last half second stays within 1e-4 pu of t = 0."""
+    traj, _ = simulate("000_wind_step_6_10.yaml", "full", 1.0, CONSTANT + ["wind_source.v_mean=8.0"])
+    for port, fields in (("meas", ("w_g", "P", "Q", "i_rd", "i_rq", "v_dc", "v_sd")), ("mech", ("w_t", "twist"))):
+        s = traj[port]
+        for f in fields:
+            x = s[f]
+            late = x[s.t >= 0.5]
+            assert abs(late.mean() - x[0]) < 1e-4, (port, f, late.mean() - x[0])
+            assert np.abs(x - x[0]).max() < 5e-4, (port, f, np.abs(x - x[0]).max())
