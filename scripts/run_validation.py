@@ -506,6 +506,7 @@ CASES: dict[str, dict[str, Any]] = {
         "title": "000 Table 1 - steady state of the three models at 6 and 10 m/s",
         "source": "000 section 4.2.1, Table 1; issue 2 (full / sim I / sim II agree within 0.0014 pu, 0.7 %, 0.8 % of rated)",
         "figure": None,
+        "diff_table": False,          # the runs are different operating points: the table above compares them
         "intro": "Table 1 of 000 lists the steady outputs of simplified models I and II at the two wind speeds of the "
                  "wind-step case ('0.8022-1.3382' = at 6 m/s - at 10 m/s) and their difference ('error'). We start each "
                  "model at its steady operating point at constant wind and average the last second.",
@@ -584,8 +585,9 @@ CASES: dict[str, dict[str, Any]] = {
                  "and electromagnetic characteristic'.",
         "paper": {},
         "comments": {
-            "v_pcc": "The dip is applied to the grid source behind the 0.1 pu line reactance. The PCC voltage is a little "
-                     "lower than the 20 % residual because the DFIG draws reactive current while the crowbar is in.",
+            "v_pcc": "The dip is applied to the grid source behind the 0.01 + j0.1 pu line. The PCC voltage is below the "
+                     "20 % residual: the DFIG still delivers ~1 pu of active current, whose drop across the line "
+                     "reactance is in quadrature, so |v_pcc| ~ sqrt(0.2^2 - (X i)^2).",
             "crowbar": "000 does not mention a crowbar. Ours (002's protection, on in every 1.5 MW case) fires on DC "
                        "over-voltage at the dip and on rotor over-current at the recovery. Sim II has no rotor circuit, "
                        "so no crowbar.",
@@ -653,8 +655,12 @@ CASES: dict[str, dict[str, Any]] = {
             "osc_until": "001: 'at t = 3.5 s the angular speed of rotor is not restored to steady operation'. Ours is "
                          "still oscillating at the end of the run too, with either shaft damping (criterion as in the "
                          "40 % case).",
-            "one_mass_restored": "The one-mass speed rises to ~1.205 pu and then returns slowly through the speed PI "
-                                 "above 1.2 pu (see 40 % case). 001 says nothing about the one-mass model at 80 %.",
+            "one_mass_restored": "001 gives no value. Our 1.2 pu pre-fault point is the corner of the MPT curve "
+                                 "(P_max = 0.9 pu at w_max). With constant T_m and the pitch off, the RSC cannot raise P "
+                                 "above P_max, so once the 80 % dip has overspeeded the rotor it does not return: it "
+                                 "creeps up instead (the peak is at the end of the run). Starting inside the C-D "
+                                 "segment (scenario.initial.power below 0.9 pu) lets the speed PI bring it back. 001 "
+                                 "does not give its pre-fault power.",
             "T_shaft_extreme": "See the 40 % case for the sign convention.",
             "Q_effect": "",
             "flux_mode": "As in the 40 % case.",
@@ -697,6 +703,7 @@ CASES: dict[str, dict[str, Any]] = {
         "title": "002 Fig. 17 - maximum-power-tracking points",
         "source": "002 section IV-A, Fig. 4, Fig. 17",
         "figure": None,
+        "diff_table": False,
         "intro": "002: 'Optimum power is extracted from the wind between 6 m/s (1018 rpm, point B) and 10.5 m/s (1782 rpm, "
                  "point C)'; C is 'maximum power extracted at 80 % loading'; D (11.45 m/s) is rated power at the 1.2 pu "
                  "speed limit. The rotor power 'is 20 % of stator power at rated conditions'. Steady runs at constant "
@@ -720,6 +727,7 @@ CASES: dict[str, dict[str, Any]] = {
         "title": "002 Figs. 11-12 - operation over the whole wind range (4 -> 25 m/s ramp)",
         "source": "002 section IV-A, Figs. 11, 12, 17",
         "figure": (("wind", "speed_rpm", "P", "pitch", "Cp"), None),
+        "events": False,              # a ramp has no event instant to mark
         "intro": "An artificial linear wind series from cut-in to cut-out (our ramp: 4 -> 25 m/s over 200 s, simplified "
                  "model II). 002: MPT between 6 m/s (1018 rpm) and 10.5 m/s (1782 rpm), speed limited to 1.2 pu above, "
                  "pitch above rated; the pitch 'does not increase continuously but drops' at high wind (Cp curves "
@@ -901,7 +909,7 @@ CASES: dict[str, dict[str, Any]] = {
                        "it generates.",
             "Q_after": "Similar at both speeds, as 002 says. Ours absorbs less than 002's 2.5 Mvar: with the suite's "
                        "20 Rr crowbar (002 Fig. 13 does not give its resistance) the rotor circuit is mostly resistive.",
-            "during": "Our fault (residual 0.1 at the source, chosen) leaves ~0.05 pu at the PCC, so little power flows "
+            "during": "Our fault (residual 0.1 at the source, chosen) leaves ~0.1 pu at the PCC, so little power flows "
                       "while it lasts.",
             "restart": "",
         },
@@ -1587,6 +1595,8 @@ def case_figure(name: str, c: Ctx, figdir: Path) -> Path | None:
     keys, window = spec
     events = sorted({float(x) for r in c.results for x in (r.metrics.get("t_event"), r.metrics.get("t_clear"))
                      if x is not None and r.metrics.get("event_detected_by") != "window start"})
+    if not CASES[name].get("events", True):
+        events = []
     if window is not None:
         events = [e for e in events if window[0] < e < window[1]]
     fig = stacked([r.run for r in c.results], keys, [c.label(r) for r in c.results],
@@ -1601,7 +1611,7 @@ def diff_table(name: str, c: Ctx) -> str:
     """Markdown table of every run's values before the event / at the end / extrema, and differences from the first."""
     from dfig_plant.analysis.report import compare
 
-    if len(c.results) < 2:
+    if len(c.results) < 2 or not CASES.get(name, {}).get("diff_table", True):
         return ""
     rows = DIFF_ROWS.get(name[:3], DIFF_ROWS["002"])
     labels = [c.label(r) for r in c.results]
