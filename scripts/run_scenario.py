@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import json
 import os
 import subprocess
 import sys
@@ -292,6 +293,9 @@ class Launch:
                "-p", f"output:={Path(self.args.bag).resolve()}", "-p", f"scenario:={self.plan.path}",
                "-p", f"end_time:={self.plan.t_end_ns * 1e-9!r}",
                "-p", f"namespaces:=[{', '.join(repr(ns) for ns in self.plan.scenarios)}]"]
+        first = next(iter(self.plan.overrides.values()), ())
+        if first:   # the bag says which model / variant it holds (an empty list would not be typed)
+            cmd += ["-p", f"overrides:={json.dumps(list(first))}"]
         self.children.append(Child("/recorder", cmd, self.log_dir / "recorder.log"))
 
     # ---- running ------------------------------------------------------------------------------
