@@ -477,7 +477,11 @@ def save_npz(path: str, probe: Any) -> None:
     np.savez(path, **arrays)
 
 
+_SIGNALLED = [False]
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
+    _SIGNALLED[0] = True
     raise KeyboardInterrupt
 
 
@@ -487,17 +491,18 @@ def main(argv: list[str] | None = None) -> int:
     import signal
     import threading
 
-    previous = None
+    previous = {}
     if threading.current_thread() is threading.main_thread():
-        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            previous[sig] = signal.signal(sig, _raise_interrupt)
     try:
         return _main(argv)
     except KeyboardInterrupt:    # before any node was started (later ones are handled in _main)
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPT
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -524,6 +529,12 @@ def _main(argv: list[str] | None = None) -> int:
         launch.start()
         rc = launch.run()
     except (KeyboardInterrupt, ExternalShutdownException):
+        rc = EXIT_INTERRUPT
+    except RuntimeError:
+        # a signal landing inside the executor's C++ code can surface as a pybind11 RuntimeError
+        # ("Unable to convert call argument") instead of KeyboardInterrupt: still an interrupt
+        if not _SIGNALLED[0]:
+            raise
         rc = EXIT_INTERRUPT
     except DfigError as exc:          # a node refused its parameters (composed mode)
         launch.failure, rc = str(exc), EXIT_CONFIG
