@@ -146,7 +146,9 @@ def child_graph(case: str, mode: str, duration: float, step_at: float, turbines:
     spec = importlib.util.spec_from_file_location("run_scenario", ROOT / "scripts" / "run_scenario.py")
     rs = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(rs)
-    domain = 20 + (os.getpid() * 7919 + int(time.time() * 1000)) % 80      # away from other users' graphs
+    from dfig_msgs_py.domains import claim_domain
+
+    domain, _domain_lock = claim_domain()   # held until this child process ends: no other graph shares it
     argv = [str(SCENARIO), "--mode", mode, "--quiet", "--domain-id", str(domain), "--handshake-timeout", "300"]
     for ov in scenario_overrides(case, duration, step_at, turbines):
         argv += ["--set", ov]

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 
 EXIT_OK, EXIT_REFUSED, EXIT_USAGE, EXIT_UNAVAILABLE = 0, 1, 2, 3
@@ -42,20 +41,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def configure_environment(network: str, domain_id: int | None) -> None:
-    """The same discovery settings as ``scripts/run_scenario.py`` (must match the simulation's)."""
-    if network == "localhost":
-        from dfig_plant.scenario import config_dir
-
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        os.environ["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(config_dir() / "fastdds_localhost.xml")
-    if domain_id is not None:
-        os.environ["ROS_DOMAIN_ID"] = str(domain_id)
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    configure_environment(args.network, args.domain_id)
+    from dfig_msgs_py.domains import configure_environment
+
+    configure_environment(args.network, args.domain_id)  # must match the simulation's
     from dfig_msgs_py.services import FaultClient, ServiceTimeout, standalone_context
 
     try:

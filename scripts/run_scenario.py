@@ -76,15 +76,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def configure_environment(network: str, domain_id: int | None, env: Any = None) -> Any:
     """Restrict discovery to this host (unless ``network == 'any'``) and set the domain id."""
-    from dfig_plant.scenario import config_dir
+    from dfig_msgs_py.domains import configure_environment as configure
 
-    env = os.environ if env is None else env
-    if network == "localhost":
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        env["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(config_dir() / "fastdds_localhost.xml")
-    if domain_id is not None:
-        env["ROS_DOMAIN_ID"] = str(domain_id)
-    return env
+    return configure(network, domain_id, env)
 
 
 def split_sets(sets: list[str]) -> tuple[list[str], dict[str, list[str]]]:

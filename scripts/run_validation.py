@@ -47,7 +47,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -217,35 +216,8 @@ def load_run(job: Job, d: Path):
     return Run("wt1", series, source=str(npz)), bases, "in-process"
 
 
-#: ROS domain ids the test suite hands out with lock files (tests/conftest.py); taking ours from the same
-#: pool, with the same lock protocol, keeps our graphs and concurrent test graphs apart
-DOMAINS = range(100, 200)
-DOMAIN_LOCKS = Path(tempfile.gettempdir()) / "dfig_ros_domains"
-
-
-def claim_domain(wanted: int | None = None) -> tuple[int, Any]:
-    """A ROS domain id and the open lock file that reserves it (held until closed or the process exits).
-
-    ``wanted``: that id (locked if it is in the shared pool; refused if another holder has it);
-    otherwise the first free id of :data:`DOMAINS` from a pid-dependent start.
-    """
-    import fcntl
-
-    DOMAIN_LOCKS.mkdir(exist_ok=True)
-    cands = [wanted] if wanted is not None else [DOMAINS[(os.getpid() * 7 + k) % len(DOMAINS)]
-                                                 for k in range(len(DOMAINS))]
-    for d in cands:
-        f = open(DOMAIN_LOCKS / f"{d}.lock", "w")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        return d, f
-    if wanted is not None:
-        raise RuntimeError(f"ROS domain {wanted} is in use (lock {DOMAIN_LOCKS}/{wanted}.lock); choose another "
-                           "--domain-id or leave it out to get a free one")
-    raise RuntimeError(f"no free ROS domain id in {DOMAINS.start}..{DOMAINS.stop - 1} (locks in {DOMAIN_LOCKS})")
+# ROS domains: the same lock-file pool as the test suite, so our graphs and concurrent test graphs stay apart
+from dfig_msgs_py.domains import claim_domain  # noqa: E402
 
 
 def execute(jobs: Sequence[Job], out: Path, in_process: bool, reuse: bool, domain_id: int,

@@ -1,6 +1,6 @@
 """Shared fixtures. ROS tests: a fresh ROS_DOMAIN_ID per test, discovery on this host only.
 
-``ros_env`` claims a free domain id in [100, 200) with an exclusive lock file (so concurrent test
+``ros_env`` claims a free domain id with an exclusive lock file (:mod:`dfig_msgs_py.domains`, so concurrent test
 sessions never share a domain), points the process environment at it with
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and ``config/fastdds_localhost.xml``, and offers
 helpers to start the launcher or other processes in that environment; every process it started
@@ -10,43 +10,21 @@ the same domain for in-test nodes.
 
 from __future__ import annotations
 
-import fcntl
 import os
 import signal
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from dfig_msgs_py.domains import claim_domain, localhost_environment
+
 REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
 LAUNCHER = REPO / "scripts" / "run_scenario.py"
 PYTHON = sys.executable
-DOMAINS = range(100, 200)
-_LOCK_DIR = Path(tempfile.gettempdir()) / "dfig_ros_domains"
-
-
-def _claim_domain() -> tuple[int, Any]:
-    _LOCK_DIR.mkdir(exist_ok=True)
-    n = len(DOMAINS)
-    start = (os.getpid() * 7 + _claim_domain.counter) % n
-    _claim_domain.counter += 1
-    for k in range(n):
-        d = DOMAINS[(start + k) % n]
-        f = open(_LOCK_DIR / f"{d}.lock", "w")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        return d, f
-    raise RuntimeError(f"no free ROS domain id in {DOMAINS} (lock files in {_LOCK_DIR})")
-
-
-_claim_domain.counter = 0
 
 
 class RosEnv:
@@ -55,9 +33,7 @@ class RosEnv:
     def __init__(self, domain_id: int) -> None:
         self.domain_id = domain_id
         env = dict(os.environ)
-        env.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   FASTRTPS_DEFAULT_PROFILES_FILE=str(REPO / "config" / "fastdds_localhost.xml"),
-                   PYTHONUNBUFFERED="1")
+        env.update(localhost_environment(domain_id), PYTHONUNBUFFERED="1")
         env["PYTHONPATH"] = os.pathsep.join(p for p in (str(TESTS), env.get("PYTHONPATH", "")) if p)
         self.env = env
         self.procs: list[subprocess.Popen] = []
@@ -98,7 +74,7 @@ class RosEnv:
 
 @pytest.fixture
 def ros_env(monkeypatch: pytest.MonkeyPatch):
-    domain, lock = _claim_domain()
+    domain, lock = claim_domain()
     env = RosEnv(domain)
     for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE", "FASTRTPS_DEFAULT_PROFILES_FILE", "PYTHONPATH"):
         monkeypatch.setenv(key, env.env[key])

@@ -4,7 +4,6 @@ read back with rosbags and with the mcap library."""
 
 from __future__ import annotations
 
-import itertools
 import os
 import shutil
 import signal
@@ -20,6 +19,7 @@ import yaml
 from dfig_msgs_py.bags import (BagError, bag_info, decode_joint_state, read_messages, read_port, read_topics, recover,
                                stamp_of, typestore)
 from dfig_msgs_py.ports import PORTS
+from dfig_msgs_py.domains import claim_domain, localhost_environment
 
 ROOT = Path(__file__).resolve().parents[1]
 JS = "sensor_msgs/msg/JointState"
@@ -119,13 +119,13 @@ def test_recover_rebuilds_a_recording_that_was_never_closed(tmp_path, storage):
 
 # --- the recorder node -------------------------------------------------------------------------------
 
-_domains = itertools.count()
+_held_domains: list = []   # domain locks held for the whole session (the pool of tests/conftest.py)
 
 
 def ros_environment() -> dict[str, str]:
-    domain = 30 + (os.getpid() * 11 + next(_domains)) % 90
-    return {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-            "FASTRTPS_DEFAULT_PROFILES_FILE": str(ROOT / "config" / "fastdds_localhost.xml")}
+    domain, lock = claim_domain()
+    _held_domains.append(lock)
+    return localhost_environment(domain)
 
 
 @pytest.mark.ros

@@ -5,7 +5,6 @@ the accepted requests); and the launcher scheduling a scenario's faults through 
 
 from __future__ import annotations
 
-import itertools
 import math
 import json
 import os
@@ -17,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from dfig_msgs_py.domains import claim_domain, localhost_environment
 from dfig_plant.faults import GridFaultInjector
 
 pytestmark = pytest.mark.ros
@@ -65,16 +65,17 @@ def build_component(role: str, scenario):
 
 # --- ROS environment: a fresh domain, this host only ----------------------------------------------
 
-_domains = itertools.count()
+_held_domains: list = []   # domain locks held for the whole session (the pool of tests/conftest.py)
 
 
 def fresh_domain() -> int:
-    return 130 + (os.getpid() * 7 + next(_domains)) % 100
+    domain, lock = claim_domain()
+    _held_domains.append(lock)
+    return domain
 
 
 def ros_environment(domain: int) -> dict[str, str]:
-    return {"ROS_DOMAIN_ID": str(domain), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-            "FASTRTPS_DEFAULT_PROFILES_FILE": str(ROOT / "config" / "fastdds_localhost.xml")}
+    return localhost_environment(domain)
 
 
 # --- the scripted session ---------------------------------------------------------------------------

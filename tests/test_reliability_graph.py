@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import RosEnv, _claim_domain, write_scenario
+from conftest import RosEnv, write_scenario
+from dfig_msgs_py.domains import claim_domain
 
 pytestmark = pytest.mark.ros
 
@@ -289,7 +290,7 @@ def test_two_runs_on_different_domains_record_only_their_own_data(ros_env, ros_c
     from test_determinism import reference
 
     sc = str(write_scenario(tmp_path / "fake.yaml", {"name": "fake", "duration": 0.1}))
-    domain_b, lock_b = _claim_domain()
+    domain_b, lock_b = claim_domain()
     env_b = RosEnv(domain_b)
     watch = ClockWatch(ros_context)
     try:
