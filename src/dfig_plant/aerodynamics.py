@@ -77,17 +77,25 @@ AERO_PARAMS: tuple[Param, ...] = (
 PARAMS: tuple[Param, ...] = merge_decls(RATINGS, AERO_PARAMS)
 
 
-def _cp_generic(lam: float, beta: float, c: tuple[float, ...]) -> float:
+def _cp_generic(c: tuple[float, ...]):
+    """The generic Cp(lambda, beta) approximation with coefficients ``c`` bound (reference_data.md):
+    ``Cp = c1 (c2/li - c3 beta - c4) exp(-c5/li) + c6 lambda``,
+    ``1/li = 1/(lambda + 0.08 beta) - 0.035/(beta^3 + 1)``."""
     c1, c2, c3, c4, c5, c6 = c
-    b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
-    den = lam + 0.08 * b
-    if den <= 0.0:
-        return 0.0
-    x = 1.0 / den - 0.035 / (b * b * b + 1.0)
-    if x <= 0.0:
-        return 0.0
-    cp = c1 * (c2 * x - c3 * b - c4) * math.exp(-c5 * x) + c6 * lam
-    return 0.0 if cp < 0.0 else cp  # NaN passes through
+    exp = math.exp
+
+    def cp_of(lam: float, beta: float) -> float:
+        b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
+        den = lam + 0.08 * b
+        if den <= 0.0:
+            return 0.0
+        x = 1.0 / den - 0.035 / (b * b * b + 1.0)
+        if x <= 0.0:
+            return 0.0
+        cp = c1 * (c2 * x - c3 * b - c4) * exp(-c5 * x) + c6 * lam
+        return 0.0 if cp < 0.0 else cp  # NaN passes through
+
+    return cp_of
 
 
 def _cp_slootweg(lam: float, beta: float) -> float:
@@ -157,8 +165,7 @@ class AeroRotor:
         elif self.model == "slootweg":
             self._cp = _cp_slootweg
         else:
-            c = _CP_COEFFS[self.model]
-            self._cp = lambda lam, beta, c=c: _cp_generic(lam, beta, c)
+            self._cp = _cp_generic(_CP_COEFFS[self.model])
         R, G = p.rotor_radius, p.gear_ratio
         area = math.pi * R * R
         # lambda = k_tsr w_t / v: rotor tip speed [m/s] at 1 pu generator-side speed
@@ -227,7 +234,7 @@ class AeroRotor:
 
 def _fast_functions(rotor: AeroRotor):
     """``torque(v, w_t, beta)`` and ``sample(v, w_t, beta) -> (T, Cp, lambda, P)`` with the
-    constants bound as closure cells and, for the generic fits, the Cp formula inlined.
+    constants bound as closure cells (the generic Cp fits are closures already, see _cp_generic).
 
     They evaluate exactly the expressions of :meth:`AeroRotor.torque_pu`, :meth:`AeroRotor.cp`,
     :meth:`AeroRotor.tip_speed_ratio` and :meth:`AeroRotor.power_pu` in the same order (so the
@@ -237,20 +244,6 @@ def _fast_functions(rotor: AeroRotor):
     k_t, k_p, k_tsr = rotor.k_t, rotor.k_p, rotor.k_tsr
     lam_min, v_min = LAMBDA_MIN, V_MIN
     cpf = rotor._cp
-    if rotor.model in _CP_COEFFS:
-        c1, c2, c3, c4, c5, c6 = _CP_COEFFS[rotor.model]
-        exp = math.exp
-
-        def cpf(lam: float, beta: float) -> float:   # _cp_generic, inlined coefficients
-            b = 0.0 if beta < 0.0 else beta  # a NaN pitch stays NaN (caught downstream)
-            den = lam + 0.08 * b
-            if den <= 0.0:
-                return 0.0
-            x = 1.0 / den - 0.035 / (b * b * b + 1.0)
-            if x <= 0.0:
-                return 0.0
-            cp = c1 * (c2 * x - c3 * b - c4) * exp(-c5 * x) + c6 * lam
-            return 0.0 if cp < 0.0 else cp  # NaN passes through
 
     def torque(v: float, w_t: float, beta: float) -> float:
         if v <= 0.0:
