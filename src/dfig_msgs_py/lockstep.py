@@ -408,10 +408,12 @@ def spin_until(executor: Any, future: Any = None, slice_s: float = 0.25, context
         executor.spin_until_future_complete(future, timeout_sec=slice_s)
 
 
-def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+def run_node(make: Callable[[], Node], args: Sequence[str] | None = None,
+             config_errors: tuple[type[BaseException], ...] = ()) -> int:
     """Init rclpy, build the node with ``make()``, spin it with the EventsExecutor; return an exit code.
 
-    0 on Ctrl-C/SIGTERM/external shutdown, 2 on a bad parameter or scenario, 1 on a lockstep failure.
+    0 on Ctrl-C/SIGTERM/external shutdown, 2 on a bad parameter or scenario (a ``DfigError`` or one of
+    ``config_errors``), 1 on a lockstep failure. The node is destroyed however the spin ended.
     """
     from rclpy.executors import ExternalShutdownException
     from rclpy.experimental import EventsExecutor
@@ -428,7 +430,7 @@ def run_node(make: Callable[[], Node], args: Sequence[str] | None = None) -> int
         spin_until(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except DfigError as exc:
+    except (DfigError, *config_errors) as exc:
         print(f"error: {exc}", file=sys.stderr)
         rc = 2
     except LockstepError as exc:

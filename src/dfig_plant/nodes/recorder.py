@@ -40,7 +40,6 @@ import sys
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -354,32 +353,13 @@ class RecorderNode(Node):
 
 
 def main(args: Sequence[str] | None = None) -> None:
-    """Spin the recorder; the bag is closed on completion, Ctrl-C, SIGTERM or external shutdown.
-    Exit code 0, or 2 on a bad parameter (the message says which)."""
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.experimental import EventsExecutor
+    """Spin the recorder; the bag is closed on completion, Ctrl-C, SIGTERM or external shutdown
+    (rclpy.init installs the SIGINT and SIGTERM handlers; the time-sliced spin of
+    :func:`dfig_msgs_py.lockstep.run_node` sees them). Exit code 0, or 2 on a bad parameter (the
+    message says which)."""
+    from dfig_msgs_py.lockstep import run_node
 
-    from dfig_msgs_py.lockstep import spin_until
-
-    rclpy.init(args=args)  # installs rclpy's SIGINT and SIGTERM handlers: both shut the context down
-    node = None
-    rc = 0
-    try:
-        node = RecorderNode()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        spin_until(executor)   # time-sliced: an untimed EventsExecutor.spin() misses services and signals
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, FileExistsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        rc = 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(rc)
+    sys.exit(run_node(RecorderNode, args, config_errors=(ValueError, FileExistsError)))
 
 
 if __name__ == "__main__":
