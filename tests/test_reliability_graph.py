@@ -144,6 +144,14 @@ class ClockWatch:
             self.ex.spin_once(timeout_sec=0.05)
         return self.t
 
+    def until_exit(self, launcher, timeout: float = 90.0) -> tuple[str, str]:
+        """Keep taking /clock until the launcher has exited (the graph runs on a moment after a
+        signal or a kill, and its last /clock is the reference of the bag's end), then its output."""
+        deadline = time.monotonic() + timeout
+        while launcher.poll() is None and time.monotonic() < deadline:
+            self.ex.spin_once(timeout_sec=0.05)
+        return launcher.communicate(timeout=max(deadline - time.monotonic(), 1.0))
+
     def close(self) -> None:
         self.ex.shutdown()
         self.node.destroy_node()
@@ -201,7 +209,7 @@ def test_sigkill_of_a_node_process_ends_the_run_naming_it_with_a_readable_bag_an
         (victim,) = [p for p in kids if marker in _cmdline(p)]
         os.kill(victim, signal.SIGKILL)
         watch.spin_for(0.5)
-        out, err = launcher.communicate(timeout=90)
+        out, err = watch.until_exit(launcher)
         t_after = watch.t
     finally:
         watch.close()
@@ -262,7 +270,7 @@ def test_signal_to_the_launcher_stops_every_node_and_finalises_the_bag(ros_env, 
             t_sig = watch.t
         kids = sorted(set(kids) | {p for p in _descendants(launcher.pid) if "dfig_" in _cmdline(p)})
         launcher.send_signal(sig)
-        out, err = launcher.communicate(timeout=90)
+        out, err = watch.until_exit(launcher)
         t_after = watch.t
     finally:
         watch.close()
